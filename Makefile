@@ -1,0 +1,28 @@
+# Two entry points (see README): `make demo` runs a small collision end to end,
+# `make test` runs the test suite.  Both create the environment in .venv if missing.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.porosph-installed
+
+.PHONY: demo test bench clean-cache
+
+$(STAMP): environment.txt pyproject.toml
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r environment.txt
+	$(PY) -m pip install -q --no-deps -e .
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/porosph run --rt 10 --rp 6 --phi 0.35 --v 25 --spacing-mm 12 --out runs/demo
+
+test: $(STAMP) clean-cache
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) benchmarks/step_throughput.py
+
+# numba's on-disk cache does not notice edits to functions inlined from other modules;
+# tests always start from a fresh cache.
+clean-cache:
+	find porosph -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -1,0 +1,108 @@
+"""Command line: ``porosph run ...`` simulates one head-on collision and prints its record."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import __version__
+
+
+def _add_run(sub):
+    p = sub.add_parser("run", help="simulate one head-on collision and print its JSON record")
+    p.add_argument("--rt", type=float, default=10.0, help="target radius [cm] (default 10)")
+    p.add_argument("--rp", type=float, default=6.0, help="projectile radius [cm] (default 6)")
+    p.add_argument("--phi", type=float, default=0.35,
+                   help="initial filling factor of both bodies, in (0.12, 0.58) (default 0.35)")
+    p.add_argument("--v", type=float, default=12.5, help="collision speed [m/s] (default 12.5)")
+    p.add_argument("--spacing-mm", type=float, default=12.0,
+                   help="lattice spacing [mm] (paper: 2.6; default 12, a coarse demo)")
+    p.add_argument("--lattice", default="cubic", help="cubic | hcp (default cubic)")
+    p.add_argument("--anchor", default="corner",
+                   help="corner (paper's counts) | centred (mirror-symmetric) (default corner)")
+    p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG")
+    p.add_argument("--rotate-projectile", type=float, default=0.0, metavar="DEG")
+    p.add_argument("--t-end", type=float, default=1.0, help="physical end time [s] (default 1)")
+    p.add_argument("--check-interval", type=float, default=0.01,
+                   help="time between fragment checks [s] (default 0.01)")
+    p.add_argument("--no-stop", action="store_true",
+                   help="run to --t-end even after fragmentation (m1 < m_t)")
+    p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
+                   help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
+    p.add_argument("--out", type=Path, default=None, help="directory for record and snapshots")
+    p.add_argument("--dry-run", action="store_true", help="build the scene only")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--threads", type=int, default=None, help="numba threads")
+    g = p.add_argument_group("numerical setting (frozen defaults; change only for studies)")
+    g.add_argument("--h-factor", type=float, default=None)
+    g.add_argument("--kernel", default=None, help="cubic | wendland")
+    g.add_argument("--alpha", type=float, default=None)
+    g.add_argument("--beta", type=float, default=None)
+    g.add_argument("--cfl", type=float, default=None)
+    p.set_defaults(func=cmd_run)
+
+
+def _settings(args):
+    from .integrator import NumericalSettings
+    kw = {k: getattr(args, k) for k in ("h_factor", "kernel", "alpha", "beta", "cfl")
+          if getattr(args, k) is not None}
+    return NumericalSettings(**kw)
+
+
+def cmd_run(args) -> int:
+    import numba
+
+    from . import io
+    from .scenes import collision
+    from .simulation import dry_record, record_stem, run_collision
+
+    if args.threads is not None:
+        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads={args.threads} must be in "
+                             f"[1, {numba.config.NUMBA_NUM_THREADS}]")
+        numba.set_num_threads(args.threads)
+    settings = _settings(args)
+    scene = collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
+                      args.spacing_mm / 1000.0, lattice=args.lattice, anchor=args.anchor,
+                      rotate_target=args.rotate_target,
+                      rotate_projectile=args.rotate_projectile, h_factor=settings.h_factor)
+    if args.dry_run:
+        rec = dry_record(scene, settings)
+    else:
+        snap = None
+        if args.snapshot_interval is not None:
+            if args.out is None:
+                raise ValueError("snapshot-interval needs --out DIR")
+            snap = args.out / (record_stem(scene.params) + ".h5")
+        rec = run_collision(scene, settings, t_end=args.t_end,
+                            check_interval=args.check_interval,
+                            stop_on_fragmentation=not args.no_stop, snapshot_path=snap,
+                            snapshot_interval=args.snapshot_interval, progress=not args.quiet)
+    if args.out is not None:
+        io.write_json_atomic(args.out / (record_stem(scene.params) + ".json"), rec)
+    print(io.dumps(rec))
+    if rec.get("simulated"):
+        verdict = "growth" if rec["growth"] else "fragmentation"
+        print(f"porosph: {rec['name']} at {args.spacing_mm:g} mm: {verdict} "
+              f"(m1 = {rec['m1']:.3f} kg vs m_t = {rec['m_t']:.3f} kg, "
+              f"neutral={rec['neutral']}), stop: {rec['stop_reason']} at "
+              f"t = {rec['t_stop']:.3f} s, {rec['steps']} steps, {rec['wall_s']:.1f} s wall",
+              file=sys.stderr)
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="porosph", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"porosph {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_run(sub)
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as e:
+        print(f"porosph: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

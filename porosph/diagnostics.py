@@ -1,0 +1,115 @@
+"""Outcome analysis: fragments, growth/neutral classification, energies, filling factors.
+
+Fragments are friends-of-friends groups (scipy cKDTree pairs + csgraph connected
+components) with linking length = kernel support 2h by default: particles that interact
+belong to one body.  A lone particle is a fragment of its own.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from .material import RHO_S, elastic_energy_density, SHEAR_TO_BULK
+
+NEUTRAL_TOLERANCE = 0.06  # paper eqs. neutral_ml / neutral_ms: 6 % of the projectile mass
+
+
+def fragments(x: np.ndarray, link: float):
+    """Friends-of-friends labels (N,) with label 0 the most massive when masses are equal
+    per particle; use :func:`fragment_masses` for the ordering by mass."""
+    n = len(x)
+    pairs = cKDTree(x).query_pairs(link, output_type="ndarray")
+    g = coo_matrix((np.ones(len(pairs), np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(g, directed=False)
+    return labels
+
+
+def fragment_masses(labels: np.ndarray, m: np.ndarray):
+    """Masses of all fragments, sorted descending, and labels renumbered so that 0 is the
+    largest, 1 the second largest, ..."""
+    mass = np.bincount(labels, weights=m)
+    order = np.argsort(-mass, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return mass[order], rank[labels]
+
+
+def classify(m1: float, m2: float, m_t: float, m_p: float) -> dict:
+    """Growth: m1 > m_t (paper Sect. 5).  Neutral (bouncing): |m1 - m_t| <= 0.06 m_p and
+    |m2 - m_p| <= 0.06 m_p.  (The paper's eq. neutral_ms prints m_t for the second body; a
+    bouncing pair keeps the projectile's mass, so we compare m2 with m_p.)"""
+    tol = NEUTRAL_TOLERANCE * m_p
+    return dict(growth=bool(m1 > m_t),
+                neutral=bool(abs(m1 - m_t) <= tol and abs(m2 - m_p) <= tol))
+
+
+def bulk_kinetic_energy(labels, m, v):
+    """Sum over fragments of 1/2 M_f |V_f - V_cm|^2 (kinetic energy of bulk motion)."""
+    nf = labels.max() + 1
+    M = np.bincount(labels, weights=m, minlength=nf)
+    P = np.stack([np.bincount(labels, weights=m * v[:, k], minlength=nf) for k in range(3)], 1)
+    vcm = P.sum(axis=0) / M.sum()
+    V = P / M[:, None] - vcm
+    return 0.5 * float((M * (V * V).sum(axis=1)).sum())
+
+
+def filling_factor_histograms(labels, m, rho, bins=None, rho_s: float = RHO_S,
+                              min_particles: int = 1):
+    """Number and mass distributions of the fragments' mean filling factor.
+
+    A fragment's filling factor is the simple mean of its particles' phi (as the paper
+    averages the largest fragment).  Returns dict(bins, number, mass)."""
+    if bins is None:
+        bins = np.linspace(0.0, 0.6, 25)
+    phi = rho / rho_s
+    nf = labels.max() + 1
+    cnt = np.bincount(labels, minlength=nf)
+    mean_phi = np.bincount(labels, weights=phi, minlength=nf) / np.maximum(cnt, 1)
+    M = np.bincount(labels, weights=m, minlength=nf)
+    keep = cnt >= min_particles
+    number, _ = np.histogram(mean_phi[keep], bins=bins)
+    mass, _ = np.histogram(mean_phi[keep], bins=bins, weights=M[keep])
+    return dict(bins=np.asarray(bins).tolist(), number=number.tolist(), mass=mass.tolist())
+
+
+def energy_budget(P, rho_s: float = RHO_S) -> dict:
+    """Totals [J]: kinetic (lab), kinetic of the centre of mass, stored elastic, stress work,
+    artificial-viscosity heat, and plastic work = stress work - stored elastic."""
+    m = P.m
+    ekin = 0.5 * float((m * (P.v * P.v).sum(axis=1)).sum())
+    mom = (m[:, None] * P.v).sum(axis=0)
+    ecm = 0.5 * float((mom * mom).sum() / m.sum())
+    mu = SHEAR_TO_BULK * P.k_ref
+    e_el = float((m * elastic_energy_density(P.rho, P.rho_ref, P.k_ref, P.s, mu)).sum())
+    w_st = float((m * P.u_stress).sum())
+    w_av = float((m * P.u_av).sum())
+    return dict(kinetic=ekin, kinetic_cm_motion=ecm, elastic=e_el, stress_work=w_st,
+                plastic=w_st - e_el, artificial_viscosity=w_av, total=ekin + w_st + w_av)
+
+
+def momentum(P):
+    """Linear and angular momentum (about the origin) totals."""
+    lin = (P.m[:, None] * P.v).sum(axis=0)
+    ang = (P.m[:, None] * np.cross(P.x, P.v)).sum(axis=0)
+    return lin, ang
+
+
+def analyse(P, m_t: float, m_p: float, e_init: float, link: float,
+            rho_s: float = RHO_S) -> dict:
+    """Full outcome of a collision state: fragment masses, classification, E_diss,
+    filling factor of the largest fragment and the fragments' phi histograms."""
+    labels = fragments(P.x, link)
+    masses, ranked = fragment_masses(labels, P.m)
+    m1 = float(masses[0])
+    m2 = float(masses[1]) if len(masses) > 1 else 0.0
+    phi = P.rho / rho_s
+    largest = ranked == 0
+    out = dict(m1=m1, m2=m2, m_rest=float(masses[2:].sum()), n_fragments=int(len(masses)),
+               phi_largest=float(phi[largest].mean()),
+               E_bulk=bulk_kinetic_energy(ranked, P.m, P.v))
+    out["E_diss"] = e_init - out["E_bulk"]
+    out.update(classify(m1, m2, m_t, m_p))
+    out["phi_histograms"] = filling_factor_histograms(ranked, P.m, P.rho, rho_s=rho_s)
+    return out, ranked

@@ -1,0 +1,201 @@
+"""Time integration: kick-drift-kick leapfrog with one force evaluation per step.
+
+All rate-driven quantities (v, rho, S, u) are kicked; positions drift.  The rates at the
+new positions are evaluated on a *predicted* state (v, rho, S advanced by a full step with
+the old rates, then projected onto the yield surface without moving the reference state),
+as in SWIFT/Gadget's predicted velocities.  After the second kick the state is *committed*:
+the EOS moves reference states of particles that yielded and von Mises scales S.  For
+position-only forces this is velocity Verlet (symplectic, 2nd order).
+
+Time step: dt = C h / max_i v_sig,i  (v_sig from the longitudinal elastic speed plus the
+artificial-viscosity term), and dt <= 0.25 sqrt(h / max|a|).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from . import equations
+from .kernels import SUPPORT, kernel_id
+from .material import (RHO_S, SHEAR_TO_BULK, compressive_strength_nb,
+                       compressive_strength_slope_nb, eos_trial,
+                       eos_update, j2_invariant, shear_strength_nb, von_mises_factor)
+from .neighbours import VerletList
+from .particles import Particles
+
+
+@dataclass(frozen=True)
+class NumericalSettings:
+    """Numerical choices (not physics).  One frozen setting serves every run.
+
+    h_factor: smoothing length over lattice spacing; kernel: 'cubic' | 'wendland';
+    alpha, beta: Monaghan artificial viscosity; cfl: Courant factor on the signal speed;
+    skin: Verlet-list skin as a fraction of the kernel support."""
+
+    h_factor: float = 1.2
+    kernel: str = "cubic"
+    alpha: float = 1.0
+    beta: float = 2.0
+    cfl: float = 0.3
+    skin: float = 0.1
+
+    def __post_init__(self):
+        kernel_id(self.kernel)
+        for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
+                             ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0)):
+            val = getattr(self, name)
+            if not (lo <= val <= hi):
+                raise ValueError(f"{name}={val} is outside its valid range [{lo}, {hi}]")
+
+
+@nb.njit(cache=True, inline="always")
+def _signal_modulus(rho, p, k_ref, rho_s):
+    # Bulk stiffness for the signal speed: the elastic line's K, or, for a particle on the
+    # compressive yield surface, its tangent phi Sigma'(phi) if larger (it is, close to
+    # phi2).  Elastic particles never feel the yield surface's steep end.
+    phi = rho / rho_s
+    if p < compressive_strength_nb(phi):
+        return k_ref
+    kp = phi * compressive_strength_slope_nb(phi)
+    return k_ref if k_ref > kp else kp
+
+
+@nb.njit(parallel=True, cache=True)
+def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D):
+    """Pressure and yielded deviator of a (predicted) state, reference state untouched;
+    packs everything the pair loop reads about particle j into row j of D."""
+    for i in nb.prange(rho.shape[0]):
+        r = rho[i]
+        p = eos_trial(r, rho_ref[i], k_ref[i], rho_s)
+        y = shear_strength_nb(r / rho_s)
+        f = von_mises_factor(j2_invariant(s_in[i]), y)
+        for q in range(6):
+            s_out[i, q] = f * s_in[i, q]
+        mu[i] = SHEAR_TO_BULK * k_ref[i]
+        c = math.sqrt((_signal_modulus(r, p, k_ref[i], rho_s) + 4.0 / 3.0 * mu[i]) / r)
+        equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
+
+
+@nb.njit(parallel=True, cache=True)
+def _kick(v, acc, rho, drho, s, ds, us, dus, ua, dua, dt):
+    for i in nb.prange(v.shape[0]):
+        for q in range(3):
+            v[i, q] += dt * acc[i, q]
+        rho[i] += dt * drho[i]
+        for q in range(6):
+            s[i, q] += dt * ds[i, q]
+        us[i] += dt * dus[i]
+        ua[i] += dt * dua[i]
+
+
+@nb.njit(parallel=True, cache=True)
+def _drift(x, v, dt):
+    for i in nb.prange(x.shape[0]):
+        for q in range(3):
+            x[i, q] += dt * v[i, q]
+
+
+@nb.njit(parallel=True, cache=True)
+def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
+    for i in nb.prange(v.shape[0]):
+        for q in range(3):
+            v_p[i, q] = v[i, q] + dt * acc[i, q]
+        rho_p[i] = rho[i] + dt * drho[i]
+        for q in range(6):
+            s_p[i, q] = s[i, q] + dt * ds[i, q]
+
+
+@nb.njit(parallel=True, cache=True)
+def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime):
+    """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
+    for i in nb.prange(rho.shape[0]):
+        p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s)
+        y = shear_strength_nb(rho[i] / rho_s)
+        f = von_mises_factor(j2_invariant(s[i]), y)
+        if f < 1.0:
+            for q in range(6):
+                s[i, q] *= f
+
+
+class Integrator:
+    """Advances :class:`Particles` in time.  ``spacing`` sets h = h_factor * spacing."""
+
+    def __init__(self, particles: Particles, spacing: float,
+                 settings: NumericalSettings | None = None, rho_s: float = RHO_S):
+        self.P = particles
+        self.settings = settings or NumericalSettings()
+        self.h = self.settings.h_factor * float(spacing)
+        self.kind = kernel_id(self.settings.kernel)
+        self.rho_s = float(rho_s)
+        self.nlist = VerletList(SUPPORT * self.h, self.settings.skin)
+        n = particles.n
+        self.acc = np.zeros((n, 3))
+        self.drho = np.zeros(n)
+        self.ds = np.zeros((n, 6))
+        self.dus = np.zeros(n)
+        self.dua = np.zeros(n)
+        self.vsig = np.zeros(n)
+        self.p = np.zeros(n)
+        self.regime = np.zeros(n, np.int64)
+        self._v_p = np.zeros((n, 3))
+        self._rho_p = np.zeros(n)
+        self._s_p = np.zeros((n, 6))
+        self._s_y = np.zeros((n, 6))
+        self._mu = np.zeros(n)
+        self._D = np.zeros((n, equations.PACK_WIDTH))
+        self.t = 0.0
+        self.steps = 0
+        self.dt = 0.0
+        P = self.P
+        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime)
+        self._maybe_rebuild()
+        self._evaluate(P.v, P.rho, P.s)
+
+    # -- pieces ---------------------------------------------------------------------
+    def _maybe_rebuild(self):
+        if self.nlist.needs_rebuild(self.P.x):
+            order = self.nlist.rebuild(self.P.x)
+            self.P.permute(order)
+            for name in ("acc", "drho", "ds", "dus", "dua", "p", "regime"):
+                setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+
+    def _evaluate(self, v, rho, s):
+        """Rates at the current positions for the given (predicted) v, rho, S."""
+        P, st = self.P, self.settings
+        _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
+                 self._D)
+        equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets, self.nlist.indices,
+                        self.h, self.kind, st.alpha, st.beta, self.acc, self.drho, self.ds,
+                        self.dus, self.dua, self.vsig)
+
+    def timestep(self) -> float:
+        st = self.settings
+        dt = st.cfl * self.h / float(self.vsig.max())
+        amax = float(np.sqrt((self.acc ** 2).sum(axis=1).max()))
+        if amax > 0.0:
+            dt = min(dt, 0.25 * math.sqrt(self.h / amax))
+        return dt
+
+    def step(self, dt: float | None = None) -> float:
+        """One KDK step; returns the dt used."""
+        P = self.P
+        dt = self.timestep() if dt is None else float(dt)
+        half = 0.5 * dt
+        _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+              P.u_av, self.dua, half)
+        _drift(P.x, P.v, dt)
+        self._maybe_rebuild()
+        P = self.P
+        _predict(P.v, self.acc, P.rho, self.drho, P.s, self.ds, half,
+                 self._v_p, self._rho_p, self._s_p)
+        self._evaluate(self._v_p, self._rho_p, self._s_p)
+        _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+              P.u_av, self.dua, half)
+        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime)
+        self.t += dt
+        self.steps += 1
+        self.dt = dt
+        return dt

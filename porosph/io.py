@@ -1,0 +1,174 @@
+"""Result records (JSON, written atomically) and HDF5 snapshots with an XDMF index.
+
+A snapshot file holds one group per output time (``/step_000042``) with positions,
+velocities, filling factor, pressure, deviatoric stress, fragment id and body id.  The
+``.xdmf`` file written beside it describes every group as a point cloud so that ParaView
+(and pyvista through VTK's XDMF reader) opens the time series directly; :func:`load_snapshot`
+returns a ``pyvista.PolyData`` when pyvista is installed.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+
+
+def git_commit(path: str | os.PathLike | None = None) -> str:
+    """Commit of the source tree (with '-dirty' if modified), or 'unknown'."""
+    here = Path(path or __file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=5)
+        if rev.returncode != 0:
+            return "unknown"
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=here, capture_output=True, text=True, timeout=5)
+        return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def provenance() -> dict:
+    import numba
+    return dict(package="porosph", version=__version__, git_commit=git_commit(),
+                numba=numba.__version__, numba_threads=int(numba.get_num_threads()))
+
+
+def _default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+def dumps(record: dict) -> str:
+    return json.dumps(record, indent=2, sort_keys=False, default=_default, allow_nan=True)
+
+
+def write_json_atomic(path: str | os.PathLike, record: dict) -> Path:
+    """Write JSON so that a reader never sees a partial file: temp file + fsync + rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(dumps(record))
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def read_json(path) -> dict:
+    with open(path) as f:
+        return json.load(f)
+
+
+class SnapshotWriter:
+    """Append snapshots to one HDF5 file and keep its XDMF index up to date."""
+
+    FIELDS = ("velocity", "phi", "pressure", "stress_deviator", "fragment", "body", "pid")
+
+    def __init__(self, path: str | os.PathLike):
+        import h5py  # local: optional dependency for runs without snapshots
+
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._h5 = h5py.File(self.path, "w")
+        self._entries = []
+        self.last_step = None
+
+    def write(self, step: int, t: float, P, p, fragment, rho_s: float) -> None:
+        order = np.argsort(P.pid)
+        g = self._h5.create_group(f"step_{step:07d}")
+        g.attrs["time"] = t
+        g["position"] = P.x[order]
+        g["velocity"] = P.v[order]
+        g["phi"] = (P.rho / rho_s)[order]
+        g["pressure"] = p[order]
+        g["stress_deviator"] = P.s[order]
+        g["fragment"] = np.asarray(fragment)[order].astype(np.int32)
+        g["body"] = P.body[order].astype(np.int32)
+        g["pid"] = P.pid[order]
+        self._h5.flush()
+        self.last_step = step
+        self._entries.append((g.name, t, P.n))
+        self._write_xdmf()
+
+    def _write_xdmf(self) -> None:
+        fn = self.path.name
+        grids = []
+        for name, t, n in self._entries:
+            attrs = []
+            for fld, ncomp, typ in (("velocity", 3, "Vector"), ("phi", 1, "Scalar"),
+                                    ("pressure", 1, "Scalar"), ("stress_deviator", 6, "Matrix"),
+                                    ("fragment", 1, "Scalar"), ("body", 1, "Scalar")):
+                nt = "Int" if fld in ("fragment", "body") else "Float"
+                prec = 4 if nt == "Int" else 8
+                dims = f"{n} {ncomp}" if ncomp > 1 else f"{n}"
+                attrs.append(
+                    f'        <Attribute Name="{fld}" AttributeType="{typ}" Center="Node">\n'
+                    f'          <DataItem Dimensions="{dims}" NumberType="{nt}" '
+                    f'Precision="{prec}" Format="HDF">{fn}:{name}/{fld}</DataItem>\n'
+                    f'        </Attribute>')
+            grids.append(
+                f'      <Grid Name="{name[1:]}" GridType="Uniform">\n'
+                f'        <Time Value="{t:.9g}"/>\n'
+                f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
+                f'        <Geometry GeometryType="XYZ">\n'
+                f'          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
+                f'Format="HDF">{fn}:{name}/position</DataItem>\n'
+                f'        </Geometry>\n' + "\n".join(attrs) + "\n      </Grid>")
+        xml = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+               '    <Grid Name="porosph" GridType="Collection" CollectionType="Temporal">\n'
+               + "\n".join(grids) + "\n    </Grid>\n  </Domain>\n</Xdmf>\n")
+        tmp = self.path.with_suffix(".xdmf.tmp")
+        tmp.write_text(xml)
+        os.replace(tmp, self.path.with_suffix(".xdmf"))
+
+    def close(self) -> None:
+        if self._h5:
+            self._h5.close()
+            self._h5 = None
+
+
+def snapshot_names(path) -> list:
+    import h5py
+    with h5py.File(path, "r") as f:
+        return sorted(f.keys())
+
+
+def read_snapshot(path, name: str | int = -1) -> dict:
+    """Arrays of one snapshot (by group name or index) plus its time."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        keys = sorted(f.keys())
+        key = keys[name] if isinstance(name, int) else name
+        g = f[key]
+        out = {k: g[k][()] for k in g.keys()}
+        out["time"] = float(g.attrs["time"])
+        out["name"] = key
+    return out
+
+
+def load_snapshot(path, name: str | int = -1):
+    """A snapshot as ``pyvista.PolyData`` (points + all fields as point data)."""
+    import pyvista as pv
+    d = read_snapshot(path, name)
+    cloud = pv.PolyData(d["position"])
+    for k, val in d.items():
+        if isinstance(val, np.ndarray) and k != "position" and len(val) == len(d["position"]):
+            cloud.point_data[k] = val
+    cloud.field_data["time"] = [d["time"]]
+    return cloud

@@ -1,0 +1,273 @@
+"""Sirono/Geretshauser porosity model for SiO2 dust (Meru et al. 2013, Sect. 3).
+
+Every formula exists once as a plain Python function of scalars.  Each is compiled twice:
+as a numba ``njit`` scalar function (``*_nb``, called from the hot kernels) and as a numba
+ufunc (the public name, vectorised over numpy arrays).  The calibrated constants are the
+paper's and are not parameters.
+
+Equation numbers refer to the paper's LaTeX labels:
+``eq:bulk-modulus``, ``eq:tensile-strength``, ``eq:compressive-strength``,
+``eq:shear-strength`` and ``eq:hydro_eos``.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+# --- calibrated constants (paper, Sect. 3; Guettler et al. 2009, Geretshauser et al. 2010) ---
+RHO_S = 2000.0          # matrix density of SiO2 [kg/m^3]
+K0 = 4.5e3              # bulk modulus at phi_RBD [Pa]
+GAMMA = 4.0             # bulk-modulus exponent
+PHI_RBD = 0.15          # filling factor of uncompressed (random ballistic deposition) dust
+PHI_1 = 0.12            # lower porosity limit of the compressive strength
+PHI_2 = 0.58            # upper porosity limit: Sigma -> infinity (fully compact)
+P_M = 260.0             # mean pressure p_m [Pa]
+DELTA = 0.58            # compressive-strength exponent Delta (times ln 10)
+A_T = 2.8               # tensile strength: T = -10^(a + b phi) Pa
+B_T = 1.48
+
+# Shear modulus.  The paper does not state it.  The group's open code (miluphcuda, same
+# porosity model) uses mu = K/2, i.e. Poisson ratio nu = (3K - 2mu)/(2(3K + mu)) = 2/7.
+# We adopt the same ratio and apply it to the modulus of the current elastic line (K_ref).
+SHEAR_TO_BULK = 0.5
+
+_EXPONENT = DELTA * math.log(10.0)
+
+
+def _bulk_modulus(phi):
+    # eq:bulk-modulus  K(phi) = K0 (phi/phi_RBD)^gamma
+    return K0 * (phi / PHI_RBD) ** GAMMA
+
+
+def _compressive_strength(phi):
+    # eq:compressive-strength  Sigma = p_m ((phi2-phi1)/(phi2-phi) - 1)^(Delta ln 10).
+    # Below phi1 the base is negative: the aggregate offers no compressive resistance (0).
+    # At and above phi2 the strength is infinite (compact material, no more compaction).
+    if phi >= PHI_2:
+        return math.inf
+    base = (PHI_2 - PHI_1) / (PHI_2 - phi) - 1.0
+    if base <= 0.0:
+        return 0.0
+    return P_M * base ** _EXPONENT
+
+
+def _tensile_strength(phi):
+    # eq:tensile-strength  T = -10^(a + b phi) Pa  (negative: tension)
+    return -(10.0 ** (A_T + B_T * phi))
+
+
+bulk_modulus_nb = nb.njit(cache=True)(_bulk_modulus)
+compressive_strength_nb = nb.njit(cache=True)(_compressive_strength)
+tensile_strength_nb = nb.njit(cache=True)(_tensile_strength)
+
+
+@nb.njit(cache=True)
+def compressive_strength_slope_nb(phi):
+    """d Sigma / d phi, for the signal speed on the compressive yield surface."""
+    if phi >= PHI_2 or phi <= PHI_1:
+        return 0.0
+    return (compressive_strength_nb(phi) * _EXPONENT
+            * (1.0 / (phi - PHI_1) + 1.0 / (PHI_2 - phi)))
+
+
+@nb.njit(cache=True)
+def shear_strength_nb(phi):
+    # eq:shear-strength  Y = sqrt(Sigma |T|); infinite beyond phi2 like Sigma.
+    return math.sqrt(compressive_strength_nb(phi) * abs(tensile_strength_nb(phi)))
+
+
+_sig = ["float64(float64)"]
+bulk_modulus = nb.vectorize(_sig, cache=True)(_bulk_modulus)
+bulk_modulus.__doc__ = "K(phi) = K0 (phi/phi_RBD)^gamma [Pa] (paper eq. bulk-modulus)."
+
+
+@nb.vectorize(_sig, cache=True)
+def compressive_strength(phi):
+    """Sigma(phi) [Pa] (paper eq. compressive-strength); 0 below phi1, inf at/above phi2."""
+    return compressive_strength_nb(phi)
+
+
+@nb.vectorize(_sig, cache=True)
+def tensile_strength(phi):
+    """T(phi) = -10^(a + b phi) [Pa] (paper eq. tensile-strength); negative."""
+    return tensile_strength_nb(phi)
+
+
+@nb.vectorize(_sig, cache=True)
+def shear_strength(phi):
+    """Y(phi) = sqrt(Sigma |T|) [Pa] (paper eq. shear-strength)."""
+    return shear_strength_nb(phi)
+
+
+def shear_modulus(bulk):
+    """Shear modulus used with a bulk modulus K: mu = K/2 (see SHEAR_TO_BULK)."""
+    return SHEAR_TO_BULK * np.asarray(bulk)
+
+
+# --------------------------------------------------------------------------------------
+# Equation of state with a moving reference state (paper eq. hydro_eos, Sirono 2004)
+# --------------------------------------------------------------------------------------
+# Each particle carries the reference (zero-pressure) density rho_ref and the modulus K_ref
+# of its current elastic line  p_el = K_ref (rho/rho_ref - 1)  (= K(phi')(phi/phi' - 1)).
+# Leaving the elastic band [T(phi), Sigma(phi)] is plastic: p is clamped to the strength and
+# the elastic line is moved so that it passes through the current state.
+
+ELASTIC = 0
+PLASTIC_COMPRESSION = 1
+PLASTIC_TENSION = 2
+
+
+@nb.njit(cache=True)
+def _reference_for(rho, p, rho_s):
+    # New elastic line through (rho, p) with slope K(phi'), phi' its own reference filling
+    # factor (paper: p = K(phi')(phi/phi' - 1)).  The fixed point phi' = phi/(1 + p/K(phi'))
+    # contracts by gamma |p|/K (< 10 % for SiO2 below phi2): four sweeps from K(phi) leave
+    # |K - K(phi')|/K below 1e-6, and the line passes through (rho, p) exactly.
+    k = bulk_modulus_nb(rho / rho_s)
+    rho_ref = rho / (1.0 + p / k)
+    for _ in range(4):
+        k = bulk_modulus_nb(rho_ref / rho_s)
+        rho_ref = rho / (1.0 + p / k)
+    return rho_ref, k
+
+
+@nb.njit(cache=True)
+def eos_trial(rho, rho_ref, k_ref, rho_s):
+    """Pressure of a state without moving its reference: the elastic trial clamped to
+    [T(phi), Sigma(phi)].  Used for predicted (not yet committed) states."""
+    phi = rho / rho_s
+    p = k_ref * (rho / rho_ref - 1.0)
+    sigma = compressive_strength_nb(phi)
+    if p > sigma:
+        return sigma
+    t = tensile_strength_nb(phi)
+    if p < t:
+        return t
+    return p
+
+
+@nb.njit(cache=True)
+def eos_update(rho, rho_ref, k_ref, rho_s):
+    """Committed EOS step.  Returns (p, rho_ref, k_ref, regime).
+
+    Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
+    and the reference state moves (rho_ref up in compression, down in tension), so that
+    unloading follows a new, stiffer (compression) elastic line.  For phi >= phi2 Sigma is
+    infinite: compression is elastic, no further compaction."""
+    phi = rho / rho_s
+    p = k_ref * (rho / rho_ref - 1.0)
+    sigma = compressive_strength_nb(phi)
+    if p > sigma:
+        rr, kk = _reference_for(rho, sigma, rho_s)
+        return sigma, rr, kk, PLASTIC_COMPRESSION
+    t = tensile_strength_nb(phi)
+    if p < t:
+        rr, kk = _reference_for(rho, t, rho_s)
+        return t, rr, kk, PLASTIC_TENSION
+    return p, rho_ref, k_ref, ELASTIC
+
+
+@nb.njit(cache=True)
+def eos_path(rho_path, rho_ref0, k_ref0, rho_s):
+    """Drive one material point along a density path (confined compression/tension tests,
+    strength figures).  Returns pressure, reference density, modulus and regime per point."""
+    n = rho_path.shape[0]
+    p = np.empty(n)
+    rr = np.empty(n)
+    kk = np.empty(n)
+    reg = np.empty(n, np.int64)
+    r0 = rho_ref0
+    k0 = k_ref0
+    for i in range(n):
+        p[i], r0, k0, reg[i] = eos_update(rho_path[i], r0, k0, rho_s)
+        rr[i] = r0
+        kk[i] = k0
+    return p, rr, kk, reg
+
+
+# --------------------------------------------------------------------------------------
+# Deviatoric stress: Hooke's law with the Jaumann rate, von Mises yielding
+# --------------------------------------------------------------------------------------
+# S is stored as 6 components [xx, yy, zz, xy, xz, yz] (symmetric, traceless).
+
+@nb.njit(cache=True)
+def j2_invariant(s):
+    """J2 = 1/2 S:S for S given as [xx, yy, zz, xy, xz, yz]."""
+    return (0.5 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+            + s[3] * s[3] + s[4] * s[4] + s[5] * s[5])
+
+
+@nb.njit(cache=True)
+def von_mises_factor(j2, y):
+    """f = min(1, Y^2 / (3 J2)) (paper, after Benz & Asphaug): S -> f S.
+
+    The factor itself, as the paper writes it (not its square root)."""
+    if 3.0 * j2 <= y * y:
+        return 1.0
+    return y * y / (3.0 * j2)
+
+
+@nb.njit(cache=True, inline="always")
+def deviatoric_rate_components(l00, l01, l02, l10, l11, l12, l20, l21, l22,
+                               sxx, syy, szz, sxy, sxz, syz, mu):
+    """dS/dt = 2 mu (eps_dot - tr(eps_dot)/3 I) + Omega S - S Omega  (Hooke + Jaumann).
+
+    l_ab = d v_a / d x_b; eps_dot is its symmetric and Omega = (L - L^T)/2 its
+    antisymmetric part, so that under a rigid rotation S follows Q S Q^T.  Returns the six
+    rate components [xx, yy, zz, xy, xz, yz] as a tuple (no allocation in hot loops)."""
+    exx = l00
+    eyy = l11
+    ezz = l22
+    exy = 0.5 * (l01 + l10)
+    exz = 0.5 * (l02 + l20)
+    eyz = 0.5 * (l12 + l21)
+    wxy = 0.5 * (l01 - l10)
+    wxz = 0.5 * (l02 - l20)
+    wyz = 0.5 * (l12 - l21)
+    tr3 = (exx + eyy + ezz) / 3.0
+    # (Omega S - S Omega)_ab with Omega = [[0, wxy, wxz], [-wxy, 0, wyz], [-wxz, -wyz, 0]]
+    rxx = 2.0 * (wxy * sxy + wxz * sxz)
+    ryy = 2.0 * (-wxy * sxy + wyz * syz)
+    rzz = 2.0 * (-wxz * sxz - wyz * syz)
+    rxy = wxy * (syy - sxx) + wxz * syz + wyz * sxz
+    rxz = wxz * (szz - sxx) + wxy * syz - wyz * sxy
+    ryz = wyz * (szz - syy) - wxy * sxz - wxz * sxy
+    g = 2.0 * mu
+    return (g * (exx - tr3) + rxx, g * (eyy - tr3) + ryy, g * (ezz - tr3) + rzz,
+            g * exy + rxy, g * exz + rxz, g * eyz + ryz)
+
+
+@nb.njit(cache=True)
+def deviatoric_rate(l, s, mu):
+    """Array form of :func:`deviatoric_rate_components`: l (3x3), s (6,) -> rate (6,)."""
+    r = deviatoric_rate_components(l[0, 0], l[0, 1], l[0, 2], l[1, 0], l[1, 1], l[1, 2],
+                                   l[2, 0], l[2, 1], l[2, 2],
+                                   s[0], s[1], s[2], s[3], s[4], s[5], mu)
+    out = np.empty(6)
+    for k in range(6):
+        out[k] = r[k]
+    return out
+
+
+def elastic_energy_density(rho, rho_ref, k_ref, s, mu):
+    """Stored elastic energy per unit mass [J/kg] of a state (numpy, vectorised).
+
+    Volumetric: integral of p d(rho)/rho^2 along the current elastic line from rho_ref,
+    = K (ln(rho/rho_ref)/rho_ref + 1/rho - 1/rho_ref); deviatoric: S:S / (4 mu rho)."""
+    rho = np.asarray(rho, float)
+    vol = k_ref * (np.log(rho / rho_ref) / rho_ref + 1.0 / rho - 1.0 / rho_ref)
+    ss = (s[:, 0] ** 2 + s[:, 1] ** 2 + s[:, 2] ** 2
+          + 2.0 * (s[:, 3] ** 2 + s[:, 4] ** 2 + s[:, 5] ** 2))
+    dev = ss / (4.0 * mu * rho)
+    return vol + dev
+
+
+def check_filling_factor(phi, name="phi"):
+    """Raise ValueError unless PHI_1 < phi < PHI_2 (the model's valid range)."""
+    phi = float(phi)
+    if not (PHI_1 < phi < PHI_2) or not np.isfinite(phi):
+        raise ValueError(f"{name}={phi!r} is outside the model's range ({PHI_1}, {PHI_2}) "
+                         f"(filling factor, exclusive)")
+    return phi

@@ -1,0 +1,189 @@
+"""Cell-sorted Verlet neighbour lists (CSR), built in numba.
+
+Particles are sorted by cell key (the caller permutes its arrays with the returned order),
+so that every particle's neighbours lie close in memory.  Cells are found by binary search
+in the sorted key array, not a dense grid: fragments may fly metres apart.  The list holds
+all pairs closer than ``r_list`` = kernel support + skin; it stays valid until some particle
+has moved by more than skin/2 since the build (``needs_rebuild``).
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+def cell_order(x: np.ndarray, cell: float):
+    """Return (order, sorted keys, cell dims) sorting particles by their cell."""
+    lo = x.min(axis=0)
+    c = np.floor((x - lo) / cell).astype(np.int64)
+    dims = c.max(axis=0) + 1
+    key = (c[:, 0] * dims[1] + c[:, 1]) * dims[2] + c[:, 2]
+    order = np.argsort(key, kind="stable")
+    return order, key[order], dims
+
+
+@nb.njit(cache=True)
+def _cell_ranges(keys):
+    # unique keys and [start, end) of each in the sorted key array
+    n = keys.shape[0]
+    nc = 1
+    for i in range(1, n):
+        if keys[i] != keys[i - 1]:
+            nc += 1
+    ukeys = np.empty(nc, np.int64)
+    start = np.empty(nc + 1, np.int64)
+    ukeys[0] = keys[0]
+    start[0] = 0
+    k = 0
+    for i in range(1, n):
+        if keys[i] != keys[i - 1]:
+            k += 1
+            ukeys[k] = keys[i]
+            start[k] = i
+    start[nc] = n
+    return ukeys, start
+
+
+@nb.njit(cache=True)
+def _find(ukeys, key):
+    i = np.searchsorted(ukeys, key)
+    if i < ukeys.shape[0] and ukeys[i] == key:
+        return i
+    return -1
+
+
+@nb.njit(parallel=True, cache=True)
+def _build(x, keys, dims, r_list):
+    ukeys, start = _cell_ranges(keys)
+    nc = ukeys.shape[0]
+    n = x.shape[0]
+    # neighbour cells of every occupied cell (27 at most), found once per cell
+    ncell = np.full((nc, 27), -1, np.int64)
+    d1 = dims[1]
+    d2 = dims[2]
+    for c in nb.prange(nc):
+        k = ukeys[c]
+        cz = k % d2
+        cy = (k // d2) % d1
+        cx = k // (d1 * d2)
+        m = 0
+        for ox in range(-1, 2):
+            ix = cx + ox
+            if ix < 0 or ix >= dims[0]:
+                continue
+            for oy in range(-1, 2):
+                iy = cy + oy
+                if iy < 0 or iy >= d1:
+                    continue
+                for oz in range(-1, 2):
+                    iz = cz + oz
+                    if iz < 0 or iz >= d2:
+                        continue
+                    f = _find(ukeys, (ix * d1 + iy) * d2 + iz)
+                    if f >= 0:
+                        ncell[c, m] = f
+                        m += 1
+    r2 = r_list * r_list
+    count = np.zeros(n + 1, np.int64)
+    for c in nb.prange(nc):
+        for i in range(start[c], start[c + 1]):
+            cnt = 0
+            for m in range(27):
+                f = ncell[c, m]
+                if f < 0:
+                    break
+                for j in range(start[f], start[f + 1]):
+                    if j == i:
+                        continue
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    dz = x[i, 2] - x[j, 2]
+                    if dx * dx + dy * dy + dz * dz < r2:
+                        cnt += 1
+            count[i + 1] = cnt
+    offs = np.cumsum(count)
+    idx = np.empty(offs[n], np.int32)
+    for c in nb.prange(nc):
+        for i in range(start[c], start[c + 1]):
+            p = offs[i]
+            for m in range(27):
+                f = ncell[c, m]
+                if f < 0:
+                    break
+                for j in range(start[f], start[f + 1]):
+                    if j == i:
+                        continue
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    dz = x[i, 2] - x[j, 2]
+                    if dx * dx + dy * dy + dz * dz < r2:
+                        idx[p] = j
+                        p += 1
+    return offs, idx
+
+
+def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float):
+    """CSR list (offsets[N+1], indices) of all pairs with |x_i - x_j| < r_list.
+
+    ``x_sorted`` must already be in the order returned by :func:`cell_order` with cell size
+    r_list."""
+    return _build(x_sorted, keys_sorted, np.asarray(dims, np.int64), float(r_list))
+
+
+@nb.njit(cache=True)
+def max_displacement(x, x0):
+    """Largest displacement since the build, after removing the best common translation.
+
+    A uniform translation changes no pair distance, so the list stays valid while
+    2 max_i |d_i - c| < skin for any common c; c is the mid-range of the displacements
+    (bodies flying at 25 m/s would otherwise force a rebuild every step)."""
+    n = x.shape[0]
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for i in range(n):
+        for q in range(3):
+            d = x[i, q] - x0[i, q]
+            if d < lo[q]:
+                lo[q] = d
+            if d > hi[q]:
+                hi[q] = d
+    c = 0.5 * (lo + hi)
+    m = 0.0
+    for i in range(n):
+        d0 = x[i, 0] - x0[i, 0] - c[0]
+        d1 = x[i, 1] - x0[i, 1] - c[1]
+        d2 = x[i, 2] - x0[i, 2] - c[2]
+        r = d0 * d0 + d1 * d1 + d2 * d2
+        if r > m:
+            m = r
+    return np.sqrt(m)
+
+
+class VerletList:
+    """Neighbour list with a skin, rebuilt when any particle moved more than skin/2."""
+
+    def __init__(self, support: float, skin_fraction: float = 0.1):
+        if skin_fraction < 0:
+            raise ValueError(f"skin_fraction={skin_fraction} must be >= 0")
+        self.support = float(support)
+        self.skin = skin_fraction * self.support
+        self.r_list = self.support + self.skin
+        self.offsets = None
+        self.indices = None
+        self.x_built = None
+        self.builds = 0
+
+    def needs_rebuild(self, x: np.ndarray) -> bool:
+        if self.offsets is None or self.x_built.shape != x.shape:
+            return True
+        return max_displacement(x, self.x_built) > 0.5 * self.skin
+
+    def rebuild(self, x: np.ndarray):
+        """Sort by cell and build.  Returns the permutation the caller must apply to every
+        per-particle array (x included) before using the list."""
+        order, keys, dims = cell_order(x, self.r_list)
+        xs = np.ascontiguousarray(x[order])
+        self.offsets, self.indices = build_list(xs, keys, dims, self.r_list)
+        self.x_built = xs.copy()
+        self.builds += 1
+        return order

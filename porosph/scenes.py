@@ -1,0 +1,159 @@
+"""Initial conditions: lattice spheres and head-on collision scenes.
+
+Lattices (spacing ``spacing`` = Delta, the same number density Delta^-3 for all types):
+
+* ``cubic``/``corner``: simple cubic, nodes at -R + i Delta, kept where r <= R.  At
+  Delta = 2.6 mm this gives exactly the paper's 238,238 (R = 10 cm) and 51,477 (R = 6 cm).
+* ``cubic``/``centred``: nodes at (k + 1/2) Delta about the body centre: mirror-symmetric
+  about the three planes through the centre, with no node on a plane.
+* ``hcp``: hexagonal close packing (layers stacked ABAB along z), nearest-neighbour distance
+  a = 2^(1/6) Delta so that each particle again occupies Delta^3; anchored at the corner.
+
+``rotation_deg`` turns a body's lattice about the y axis (perpendicular to the collision
+axis z) about its centre, as in the paper's appendix tests.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .kernels import SUPPORT
+from .material import RHO_S, bulk_modulus, check_filling_factor
+from .particles import PROJECTILE, TARGET, Particles
+
+LATTICES = ("cubic", "hcp")
+ANCHORS = ("corner", "centred")
+MIN_ACROSS = 3  # the projectile must be at least this many spacings across (its diameter)
+
+
+def _keep_sphere(p, radius):
+    r2 = (p * p).sum(axis=1)
+    return p[r2 <= radius * radius * (1.0 + 1e-12)]
+
+
+def lattice_sphere(radius: float, spacing: float, lattice: str = "cubic",
+                   anchor: str = "corner", rotation_deg: float = 0.0, jitter: float = 0.0,
+                   seed: int = 0) -> np.ndarray:
+    """Positions (N, 3) of a sphere of ``radius`` centred at the origin."""
+    if lattice not in LATTICES:
+        raise ValueError(f"lattice={lattice!r} is unknown; valid: {list(LATTICES)}")
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor={anchor!r} is unknown; valid: {list(ANCHORS)}")
+    if not radius > 0:
+        raise ValueError(f"radius={radius} must be > 0")
+    if not spacing > 0:
+        raise ValueError(f"spacing={spacing} must be > 0")
+    R, d = float(radius), float(spacing)
+    if lattice == "cubic":
+        if anchor == "corner":
+            n = int(np.floor(2.0 * R / d + 1e-9)) + 1
+            ax = -R + d * np.arange(n)
+        else:
+            k = int(np.ceil(R / d)) + 1
+            ax = d * (np.arange(-k, k) + 0.5)
+        g = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), axis=-1).reshape(-1, 3)
+    else:
+        a = d * 2.0 ** (1.0 / 6.0)
+        dz = a * np.sqrt(2.0 / 3.0)
+        dy = a * np.sqrt(3.0) / 2.0
+        ni = int(np.ceil(2 * R / a)) + 2
+        nj = int(np.ceil(2 * R / dy)) + 2
+        nk = int(np.ceil(2 * R / dz)) + 2
+        i, j, k = np.meshgrid(np.arange(ni), np.arange(nj), np.arange(nk), indexing="ij")
+        bx = np.where(k % 2 == 1, 0.5 * a, 0.0)
+        by = np.where(k % 2 == 1, a / (2.0 * np.sqrt(3.0)), 0.0)
+        gx = -R + i * a + 0.5 * a * (j % 2) + bx
+        gy = -R + j * dy + by
+        gz = -R + k * dz
+        g = np.stack([gx, gy, gz], axis=-1).reshape(-1, 3)
+    if jitter:
+        g = g + jitter * d * np.random.default_rng(seed).uniform(-1, 1, g.shape)
+    if rotation_deg:
+        t = np.deg2rad(rotation_deg)
+        rot = np.array([[np.cos(t), 0, np.sin(t)], [0, 1, 0], [-np.sin(t), 0, np.cos(t)]])
+        g = g @ rot.T
+    return np.ascontiguousarray(_keep_sphere(g, R))
+
+
+@dataclass
+class CollisionScene:
+    """A head-on collision: target at rest at the origin, projectile moving along +z."""
+
+    particles: Particles
+    spacing: float
+    R_t: float
+    R_p: float
+    phi: float
+    v: float
+    m_t: float
+    m_p: float
+    n_t: int
+    n_p: int
+    params: dict = field(default_factory=dict)
+
+    @property
+    def e_init(self) -> float:
+        """Centre-of-mass kinetic energy 1/2 m_t m_p v^2/(m_t + m_p) (paper eq. Ediss)."""
+        return 0.5 * self.m_t * self.m_p * self.v ** 2 / (self.m_t + self.m_p)
+
+
+def validate_collision(R_t, R_p, phi, v, spacing):
+    """Raise ValueError naming the first invalid parameter and its valid range."""
+    check_filling_factor(phi, "phi")
+    for name, val in (("R_t", R_t), ("R_p", R_p)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{name}={val} must be a radius > 0 (metres)")
+    if not (np.isfinite(v) and v > 0):
+        raise ValueError(f"v={v} must be a collision speed > 0 (m/s)")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing={spacing} must be > 0 (metres)")
+    rmin = min(R_t, R_p)
+    if spacing > 2 * rmin / MIN_ACROSS:
+        raise ValueError(f"spacing={spacing} is too coarse: it must be <= "
+                         f"{2 * rmin / MIN_ACROSS:.4g} m to put >= {MIN_ACROSS} particles "
+                         f"across the smaller body (radius {rmin} m)")
+
+
+def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
+              lattice: str = "cubic", anchor: str = "corner",
+              rotate_target: float = 0.0, rotate_projectile: float = 0.0,
+              h_factor: float = 1.2, jitter: float = 0.0, seed: int = 0,
+              rho_s: float = RHO_S) -> CollisionScene:
+    """Build the head-on collision of two homogeneous spheres of filling factor ``phi``.
+
+    The projectile starts just outside kernel reach: the axial gap between the two lattices
+    is the kernel support 2h plus 1 % of a spacing, so no pair interacts at t = 0."""
+    validate_collision(R_t, R_p, phi, v, spacing)
+    xt = lattice_sphere(R_t, spacing, lattice, anchor, rotate_target, jitter, seed)
+    xp = lattice_sphere(R_p, spacing, lattice, anchor, rotate_projectile, jitter, seed + 1)
+    h = h_factor * spacing
+    gap = SUPPORT * h + 0.01 * spacing
+    shift = xt[:, 2].min() - xp[:, 2].max() - gap
+    xp = xp + np.array([0.0, 0.0, shift])
+    x = np.concatenate([xt, xp])
+    n_t, n_p = len(xt), len(xp)
+    rho0 = phi * rho_s
+    mass = rho0 * spacing ** 3
+    vel = np.zeros_like(x)
+    vel[n_t:, 2] = v
+    body = np.concatenate([np.full(n_t, TARGET), np.full(n_p, PROJECTILE)])
+    P = Particles.create(x, vel, np.full(len(x), mass), np.full(len(x), rho0),
+                         np.full(len(x), float(bulk_modulus(phi))), body)
+    params = dict(R_t=R_t, R_p=R_p, phi=phi, v=v, spacing=spacing, lattice=lattice,
+                  anchor=anchor, rotate_target=rotate_target,
+                  rotate_projectile=rotate_projectile, jitter=jitter, seed=seed)
+    return CollisionScene(P, spacing, R_t, R_p, phi, v, n_t * mass, n_p * mass, n_t, n_p,
+                          params)
+
+
+def block(shape, spacing, phi, rho_s: float = RHO_S) -> Particles:
+    """A cuboid of nx*ny*nz particles on a simple cubic lattice, at rest (for tests)."""
+    nx, ny, nz = shape
+    ax = [spacing * (np.arange(k) - (k - 1) / 2.0) for k in (nx, ny, nz)]
+    x = np.stack(np.meshgrid(*ax, indexing="ij"), axis=-1).reshape(-1, 3)
+    rho0 = phi * rho_s
+    n = len(x)
+    return Particles.create(x, np.zeros_like(x), np.full(n, rho0 * spacing ** 3),
+                            np.full(n, rho0), np.full(n, float(bulk_modulus(phi))),
+                            np.zeros(n))

@@ -1,0 +1,70 @@
+import json
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from porosph import io
+from porosph.cli import main
+
+REQUIRED = ["m1", "m2", "m_t", "m_p", "growth", "neutral", "E_init", "E_diss", "phi_largest",
+            "n_target", "n_projectile", "steps", "t_stop", "stop_reason", "wall_s",
+            "momentum_drift", "energy_error"]
+
+
+def test_dry_run_prints_scene(capsys):
+    assert main(["run", "--dry-run", "--spacing-mm", "2.6"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["n_target"] == 238238 and rec["n_projectile"] == 51477
+    assert rec["simulated"] is False
+    assert rec["provenance"]["version"]
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--phi", "0.7"], "phi"), (["--rp", "0"], "R_p"), (["--v", "-1"], "v="),
+    (["--spacing-mm", "60"], "spacing"), (["--lattice", "bcc"], "lattice"),
+    (["--anchor", "middle"], "anchor"), (["--t-end", "0"], "t_end"),
+])
+def test_bad_input_is_one_clear_line(args, word, capsys):
+    assert main(["run", "--dry-run" if word != "t_end" else "--quiet"] + args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("porosph: error:") and word in err and "\n" not in err
+
+
+def test_small_run_writes_record_and_snapshots(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["run", "--rt", "4", "--rp", "2", "--v", "3", "--spacing-mm", "8",
+                 "--t-end", "0.01", "--quiet", "--out", str(out),
+                 "--snapshot-interval", "0.005"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    for k in REQUIRED:
+        assert k in rec, k
+    files = sorted(p.name for p in out.iterdir())
+    assert any(f.endswith(".json") for f in files) and any(f.endswith(".xdmf") for f in files)
+    h5 = next(out.glob("*.h5"))
+    names = io.snapshot_names(h5)
+    assert len(names) >= 3
+    snap = io.read_snapshot(h5, -1)
+    n = rec["n_target"] + rec["n_projectile"]
+    assert snap["position"].shape == (n, 3) and snap["stress_deviator"].shape == (n, 6)
+    assert np.all(snap["pid"] == np.arange(n))
+    xdmf = (out / h5.name).with_suffix(".xdmf").read_text()
+    assert xdmf.count("<Grid Name=\"step_") == len(names)
+    with h5py.File(h5) as f:  # every dataset the index names exists
+        import re
+        for ref in re.findall(r"\.h5:(/[\w/]+)<", xdmf):
+            assert ref in f
+
+
+def test_atomic_write_leaves_no_temp(tmp_path):
+    p = io.write_json_atomic(tmp_path / "a" / "r.json", {"x": np.float64(1.5)})
+    assert json.loads(p.read_text()) == {"x": 1.5}
+    assert [q.name for q in p.parent.iterdir()] == ["r.json"]
+
+
+def test_console_script_runs():
+    r = subprocess.run([sys.executable, "-m", "porosph.cli", "run", "--dry-run"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and json.loads(r.stdout)["name"] == "10cm-6cm-35%-12.5m/s"

@@ -1,0 +1,139 @@
+"""The porosity model against the paper's formulas and reference values."""
+import numpy as np
+import pytest
+
+from porosph import material as M
+
+
+def test_reference_values_at_35_percent():
+    # Sigma(0.35) = p_m exactly: (0.46/0.23 - 1) = 1
+    assert M.compressive_strength(0.35) == pytest.approx(260.0, rel=1e-12)
+    assert M.tensile_strength(0.35) == pytest.approx(-(10 ** (2.8 + 1.48 * 0.35)), rel=1e-12)
+    assert M.tensile_strength(0.35) == pytest.approx(-2080.0, rel=1e-3)
+    assert M.shear_strength(0.35) == pytest.approx(np.sqrt(260.0 * 2079.697), rel=1e-6)
+    assert M.bulk_modulus(0.35) == pytest.approx(4.5e3 * (0.35 / 0.15) ** 4, rel=1e-12)
+    assert M.bulk_modulus(0.35) == pytest.approx(133.4e3, rel=1e-3)
+
+
+def test_reference_values_at_15_percent():
+    assert M.compressive_strength(0.15) == pytest.approx(7.42, rel=2e-3)
+    assert M.tensile_strength(0.15) == pytest.approx(-1052.0, rel=2e-3)
+    assert M.bulk_modulus(0.15) == pytest.approx(4.5e3)
+
+
+def test_vectorised_and_limits():
+    phi = np.linspace(0.13, 0.57, 45)
+    sig = M.compressive_strength(phi)
+    expect = 260.0 * ((0.58 - 0.12) / (0.58 - phi) - 1.0) ** (0.58 * np.log(10))
+    np.testing.assert_allclose(sig, expect, rtol=1e-12)
+    assert np.all(np.diff(sig) > 0) and np.all(np.diff(-M.tensile_strength(phi)) > 0)
+    np.testing.assert_allclose(M.shear_strength(phi),
+                               np.sqrt(sig * np.abs(M.tensile_strength(phi))), rtol=1e-12)
+    assert np.isinf(M.compressive_strength(0.58)) and np.isinf(M.compressive_strength(0.6))
+    assert M.compressive_strength(0.11) == 0.0
+
+
+def test_confined_compression_follows_sigma_then_stiffer_unloading():
+    rs = M.RHO_S
+    phi0 = 0.35
+    rho0 = phi0 * rs
+    k0 = M.bulk_modulus(phi0)
+    up = np.linspace(rho0, 0.45 * rs, 400)
+    down = np.linspace(0.45 * rs, 0.448 * rs, 51)[1:]  # stays inside the elastic band
+    p, rr, kk, reg = M.eos_path(np.concatenate([up, down]), rho0, k0, rs)
+    n = len(up)
+    # loading: elastic at first, then on the compressive strength curve
+    plastic = reg[:n] == M.PLASTIC_COMPRESSION
+    assert plastic[-1] and not plastic[0]
+    np.testing.assert_allclose(p[:n][plastic], M.compressive_strength(up[plastic] / rs),
+                               rtol=1e-12)
+    # elastic part is the initial line
+    el = ~plastic
+    np.testing.assert_allclose(p[:n][el], k0 * (up[el] / rho0 - 1.0), rtol=1e-12)
+    # unloading: elastic, on a line of slope K at the yield state (stiffer than K0)
+    pu = p[n:]
+    assert np.all(reg[n:] == M.ELASTIC)
+    k_new = kk[n - 1]
+    assert k_new > 2.0 * k0
+    np.testing.assert_allclose(k_new, M.bulk_modulus(rr[n - 1] / rs), rtol=1e-6)  # K(phi')
+    np.testing.assert_allclose(pu, k_new * (down / rr[n - 1] - 1.0), rtol=1e-9, atol=1e-9)
+    # the new line passes through the last yield point
+    assert k_new * (up[-1] / rr[n - 1] - 1.0) == pytest.approx(p[n - 1], rel=1e-12)
+    # the reference density only grows under compaction
+    assert np.all(np.diff(rr[:n]) >= 0)
+
+
+def test_tension_is_clamped_at_T_and_moves_reference_down():
+    rs = M.RHO_S
+    rho0 = 0.35 * rs
+    path = np.linspace(rho0, 0.97 * rho0, 300)
+    p, rr, kk, reg = M.eos_path(path, rho0, M.bulk_modulus(0.35), rs)
+    t = M.tensile_strength(path / rs)
+    assert np.all(p >= t - 1e-9)
+    pl = reg == M.PLASTIC_TENSION
+    assert pl.sum() > 100
+    np.testing.assert_allclose(p[pl], t[pl], rtol=1e-12)
+    assert rr[-1] < rho0
+
+
+def test_no_compaction_beyond_phi2():
+    rs = M.RHO_S
+    rho = np.linspace(0.57 * rs, 0.6 * rs, 100)
+    p, rr, kk, reg = M.eos_path(rho, 0.57 * rs, M.bulk_modulus(0.57), rs)
+    beyond = rho / rs >= M.PHI_2
+    assert np.all(reg[beyond] == M.ELASTIC)
+    assert np.ptp(rr[beyond]) == 0.0  # reference state frozen: no more plastic compaction
+
+
+def test_von_mises_caps_j2():
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        a = rng.normal(size=(3, 3)) * 1e3
+        s = 0.5 * (a + a.T)
+        s -= np.trace(s) / 3 * np.eye(3)
+        s6 = np.array([s[0, 0], s[1, 1], s[2, 2], s[0, 1], s[0, 2], s[1, 2]])
+        j2 = M.j2_invariant(s6)
+        assert j2 == pytest.approx(0.5 * np.sum(s * s))
+        y = M.shear_strength(0.35)
+        f = M.von_mises_factor(j2, y)
+        assert f == min(1.0, y * y / (3 * j2))
+        # after scaling, 3 J2 <= Y^2 (f itself, as the paper writes it, over-corrects)
+        assert 3 * M.j2_invariant(f * s6) <= y * y * (1 + 1e-12)
+
+
+def _rot(t):
+    return np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1.0]])
+
+
+def test_jaumann_rate_rotates_stress_rigidly():
+    # rigid rotation about z at rate w: L = [[0, -w, 0], [w, 0, 0], [0, 0, 0]]
+    w = 3.0
+    L = np.array([[0, -w, 0], [w, 0, 0], [0, 0, 0.0]])
+    S0 = np.array([[100.0, 30.0, -20.0], [30.0, -40.0, 10.0], [-20.0, 10.0, -60.0]])
+    s = np.array([S0[0, 0], S0[1, 1], S0[2, 2], S0[0, 1], S0[0, 2], S0[1, 2]])
+    T = 0.5
+    n = 20000
+    dt = T / n
+    for _ in range(n):  # RK2 on dS/dt = f(S)
+        k1 = M.deviatoric_rate(L, s, 1e5)
+        k2 = M.deviatoric_rate(L, s + 0.5 * dt * k1, 1e5)
+        s = s + dt * k2
+    Q = _rot(w * T)
+    S = Q @ S0 @ Q.T
+    expect = np.array([S[0, 0], S[1, 1], S[2, 2], S[0, 1], S[0, 2], S[1, 2]])
+    np.testing.assert_allclose(s, expect, atol=1e-6 * 100)
+    assert M.j2_invariant(s) == pytest.approx(M.j2_invariant(expect), rel=1e-9)
+
+
+def test_hooke_pure_shear_rate():
+    L = np.zeros((3, 3))
+    L[0, 1] = 2.0  # simple shear dv_x/dy
+    r = M.deviatoric_rate(L, np.zeros(6), 1e4)
+    np.testing.assert_allclose(r, [0, 0, 0, 2 * 1e4 * 1.0, 0, 0])
+    L = np.diag([1.0, 1.0, 1.0])  # isotropic expansion: no deviatoric rate
+    np.testing.assert_allclose(M.deviatoric_rate(L, np.zeros(6), 1e4), 0, atol=1e-12)
+
+
+def test_check_filling_factor_message():
+    with pytest.raises(ValueError, match=r"phi=0\.6.*\(0\.12, 0\.58\)"):
+        M.check_filling_factor(0.6)

@@ -1,0 +1,37 @@
+"""Clear-cut outcomes of the paper's reference pair at a coarse spacing (12 mm).
+
+10cm-6cm-35 % grows at 5 m/s (paper: fragment-porosity runs and Table 4 growth rows) and
+fragments at 25 m/s (a destructive run of the paper's fragment-porosity figure).  Speeds
+near the threshold (12.25 m/s) need finer spacings (see shared notes, pitfalls)."""
+import numpy as np
+import pytest
+
+from porosph.scenes import collision
+from porosph.simulation import run_collision
+
+
+@pytest.mark.slow
+def test_reference_pair_fragments_at_25_m_s():
+    rec = run_collision(collision(0.10, 0.06, 0.35, 25.0, 0.012), progress=False)
+    assert rec["stop_reason"] == "fragmented"
+    assert rec["growth"] is False and rec["m1"] < rec["m_t"]
+    assert rec["t_stop"] < 0.7  # paper: break-up always within 0.7 s
+    assert rec["momentum_drift"] < 1e-12
+    assert rec["energy_error"] < 2e-3
+    assert rec["n_fragments"] > 2
+
+
+@pytest.mark.slow
+def test_reference_pair_grows_at_5_m_s():
+    rec = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False)
+    assert rec["stop_reason"] == "t_end"
+    assert rec["growth"] is True
+    assert rec["m1"] == pytest.approx(rec["m_t"] + rec["m_p"], rel=1e-9)  # perfect sticking
+    assert rec["E_diss"] == pytest.approx(rec["E_init"], rel=0.01)
+    assert rec["phi_largest"] > 0.35  # the merged body is compacted
+    assert rec["energy_error"] < 2e-3
+    # the record's energy split accounts for the collision energy
+    e = rec["energy"]
+    split = e["kinetic_cm_frame"] + e["elastic"] + e["plastic"] + e["artificial_viscosity"]
+    assert split == pytest.approx(rec["E_init"], rel=2e-3)
+    assert np.all(np.diff(rec["history"]["t"]) > 0)

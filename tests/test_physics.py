@@ -1,0 +1,96 @@
+"""Whole-solver physics: wave speed, conservation, energy budget, SPH velocity gradient."""
+import numpy as np
+import pytest
+
+from porosph import diagnostics as dg
+from porosph.equations import velocity_gradient
+from porosph.integrator import Integrator, NumericalSettings
+from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
+from porosph.scenes import block, collision
+
+
+def test_p_wave_speed_in_elastic_slab():
+    """Two half-blocks meet at z = 0 with +-v0/2: compression fronts run outwards at
+    c_P = sqrt((K + 4 mu/3)/rho) while the centre of the cross-section is in uniaxial
+    strain (before the lateral release arrives)."""
+    phi, d = 0.35, 0.01
+    P = block((24, 24, 60), d, phi)
+    v0 = 2e-3  # elastic: p ~ rho c v0/2 ~ 12 Pa << Sigma(0.35) = 260 Pa
+    P.v[:, 2] = np.where(P.x[:, 2] < 0, 0.5 * v0, -0.5 * v0)
+    it = Integrator(P, d)
+    K = bulk_modulus(phi)
+    c_p = np.sqrt((K + 4 / 3 * SHEAR_TO_BULK * K) / (phi * RHO_S))
+
+    def front():
+        Q = it.P
+        core = (np.abs(Q.x[:, 0]) < 3 * d) & (np.abs(Q.x[:, 1]) < 3 * d) & (Q.x[:, 2] > 0)
+        z = np.floor(Q.x[core, 2] / d).astype(int)  # layers sit at (k + 1/2) d
+        vz = np.bincount(z, Q.v[core, 2]) / np.maximum(np.bincount(z), 1)
+        zz = (np.arange(len(vz)) + 0.5) * d
+        # first layer (from the centre) still moving at more than half the initial speed
+        k = np.argmax(vz < -0.25 * v0)
+        return np.interp(-0.25 * v0, [vz[k], vz[k - 1]], [zz[k], zz[k - 1]])  # increasing xp
+
+    times, fronts = [], []
+    for t_mark in (1.5e-3, 2.5e-3, 3.5e-3, 4.5e-3):
+        while it.t < t_mark:
+            it.step()
+        times.append(it.t)
+        fronts.append(front())
+    c_meas = np.polyfit(times, fronts, 1)[0]
+    assert c_meas == pytest.approx(c_p, rel=0.05)
+    assert np.all(it.regime == 0)  # stayed elastic
+
+
+def test_velocity_gradient_of_rigid_rotation_is_antisymmetric_in_bulk():
+    d = 0.01
+    P = block((12, 12, 12), d, 0.35)
+    w = 2.0
+    P.v[:] = np.cross(np.array([0.0, 0.0, w]), P.x)
+    it = Integrator(P, d)
+    L = np.zeros((P.n, 3, 3))
+    velocity_gradient(it.P.x, it.P.v, it.P.m, it.P.rho, it.nlist.offsets, it.nlist.indices,
+                      it.h, it.kind, L)
+    inner = np.all(np.abs(it.P.x) < 3 * d, axis=1)
+    sym = 0.5 * (L + L.transpose(0, 2, 1))[inner]
+    assert np.abs(sym).max() < 1e-10 * w
+    # the SPH gradient of a linear field on a cubic lattice at h = 1.2 spacing is 0.982 of
+    # the exact one (first kernel moment on the lattice), hence the 3 % tolerance
+    np.testing.assert_allclose(L[inner][:, 1, 0], w, rtol=0.03)
+
+
+@pytest.fixture(scope="module")
+def short_collision():
+    sc = collision(0.05, 0.03, 0.35, 10.0, 0.008)
+    it = Integrator(sc.particles, sc.spacing)
+    e0 = dg.energy_budget(it.P)["total"]
+    p0, _ = dg.momentum(it.P)
+    while it.t < 0.004:  # well into contact (about 10 mm of approach)
+        it.step()
+    return sc, it, e0, p0
+
+
+def test_momentum_conserved_to_round_off(short_collision):
+    sc, it, e0, p0 = short_collision
+    p1, _ = dg.momentum(it.P)
+    assert np.linalg.norm(p1 - p0) / (sc.m_p * sc.v) < 1e-12
+    assert it.steps > 50
+
+
+def test_energy_budget_closes(short_collision):
+    sc, it, e0, p0 = short_collision
+    eb = dg.energy_budget(it.P)
+    assert abs(eb["total"] - e0) / sc.e_init < 2e-3
+    # the collision did something: compaction, viscous heating, stored elastic energy
+    assert eb["artificial_viscosity"] > 0 and eb["plastic"] > 0 and eb["elastic"] > 0
+    e_cm = eb["kinetic"] - eb["kinetic_cm_motion"]
+    parts = e_cm + eb["elastic"] + eb["plastic"] + eb["artificial_viscosity"]
+    assert parts == pytest.approx(sc.e_init, rel=2e-3)
+    assert (it.P.rho > sc.phi * RHO_S * 1.001).any()  # compaction took place
+
+
+def test_settings_validation():
+    with pytest.raises(ValueError, match="cfl"):
+        NumericalSettings(cfl=2.0)
+    with pytest.raises(ValueError, match="kernel"):
+        NumericalSettings(kernel="gauss")
