@@ -190,3 +190,188 @@ def velocity_gradient(x, v, m, rho, offsets, nbrs, h, kind, out):
                 dv = v[j, a] - v[i, a]
                 for b in range(3):
                     out[i, a, b] += volj * dv * g[b]
+
+
+# Accumulator columns of the per-chunk buffers used by rates_half.
+_ACC, _DRHO, _L, _DST, _DAV, _MUMAX, BUF_WIDTH = 0, 3, 4, 13, 14, 15, 16
+
+
+def chunk_bounds(offsets: np.ndarray, nchunk: int) -> np.ndarray:
+    """Split particles into ``nchunk`` contiguous ranges with equal numbers of pairs."""
+    total = offsets[-1]
+    b = np.searchsorted(offsets, np.linspace(0, total, nchunk + 1)).astype(np.int64)
+    b[0], b[-1] = 0, offsets.shape[0] - 1
+    return b
+
+
+@nb.njit(parallel=True, cache=True, fastmath=True)
+def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
+               acc, drho, ds, du_stress, du_av, vsig):
+    """Same derivatives as :func:`rates` from a half list (each pair once, j > i).
+
+    Every pair term is computed once and added to i and, with the opposite sign where the
+    physics says so, to j.  Each chunk of particles (one per thread) accumulates into its
+    own buffer ``buf[chunk]`` (N x 16), so no atomics are needed; a second parallel pass sums
+    the buffers and evaluates the deviatoric rate."""
+    n = D.shape[0]
+    nchunk = bounds.shape[0] - 1
+    supp2 = 4.0 * h * h
+    eps2 = 0.01 * h * h
+    hinv = 1.0 / h
+    inv_h5 = hinv ** 5
+    tiny2 = 1e-24 * h * h
+    for t in nb.prange(nchunk):
+        b = buf[t]
+        for i in range(n):
+            for q in range(BUF_WIDTH):
+                b[i, q] = 0.0
+        for i in range(bounds[t], bounds[t + 1]):
+            xi0 = D[i, 0]
+            xi1 = D[i, 1]
+            xi2 = D[i, 2]
+            vi0 = D[i, 3]
+            vi1 = D[i, 4]
+            vi2 = D[i, 5]
+            mi = D[i, MASS]
+            irhoi = D[i, INVRHO]
+            ci = D[i, SOUND]
+            t0 = D[i, 10]
+            t1 = D[i, 11]
+            t2 = D[i, 12]
+            t3 = D[i, 13]
+            t4 = D[i, 14]
+            t5 = D[i, 15]
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            dr = 0.0
+            l00 = 0.0
+            l01 = 0.0
+            l02 = 0.0
+            l10 = 0.0
+            l11 = 0.0
+            l12 = 0.0
+            l20 = 0.0
+            l21 = 0.0
+            l22 = 0.0
+            dst = 0.0
+            dav = 0.0
+            mumax = 0.0
+            for k in range(offsets[i], offsets[i + 1]):
+                j = nbrs[k]
+                dx = xi0 - D[j, 0]
+                dy = xi1 - D[j, 1]
+                dz = xi2 - D[j, 2]
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= supp2:
+                    continue
+                rinv = 1.0 / math.sqrt(max(r2, tiny2))
+                f = grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
+                gx = f * dx
+                gy = f * dy
+                gz = f * dz
+                wx = vi0 - D[j, 3]
+                wy = vi1 - D[j, 4]
+                wz = vi2 - D[j, 5]
+                mj = D[j, MASS]
+                vg = wx * gx + wy * gy + wz * gz
+                wxgx = wx * gx
+                wxgy = wx * gy
+                wxgz = wx * gz
+                wygx = wy * gx
+                wygy = wy * gy
+                wygz = wy * gz
+                wzgx = wz * gx
+                wzgy = wz * gy
+                wzgz = wz * gz
+                sxx = t0 + D[j, 10]
+                syy = t1 + D[j, 11]
+                szz = t2 + D[j, 12]
+                sxy = t3 + D[j, 13]
+                sxz = t4 + D[j, 14]
+                syz = t5 + D[j, 15]
+                fx = sxx * gx + sxy * gy + sxz * gz
+                fy = sxy * gx + syy * gy + syz * gz
+                fz = sxz * gx + syz * gy + szz * gz
+                vr = wx * dx + wy * dy + wz * dz
+                muij = h * min(vr, 0.0) / (r2 + eps2)
+                pi_ij = (-0.5 * alpha * (ci + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
+                    irhoi + D[j, INVRHO])
+                px = fx - pi_ij * gx
+                py = fy - pi_ij * gy
+                pz = fz - pi_ij * gz
+                wf = wx * fx + wy * fy + wz * fz
+                pvg = pi_ij * vg
+                mmu = -muij
+                # i side
+                a0 += mj * px
+                a1 += mj * py
+                a2 += mj * pz
+                dr += mj * vg
+                l00 -= mj * wxgx
+                l01 -= mj * wxgy
+                l02 -= mj * wxgz
+                l10 -= mj * wygx
+                l11 -= mj * wygy
+                l12 -= mj * wygz
+                l20 -= mj * wzgx
+                l21 -= mj * wzgy
+                l22 -= mj * wzgz
+                dst -= 0.5 * mj * wf
+                dav += 0.5 * mj * pvg
+                mumax = max(mumax, mmu)
+                # j side: grad_j W_ji = -g and v_j - v_i = -w, so products w g keep their sign
+                b[j, 0] -= mi * px
+                b[j, 1] -= mi * py
+                b[j, 2] -= mi * pz
+                b[j, 3] += mi * vg
+                b[j, 4] -= mi * wxgx
+                b[j, 5] -= mi * wxgy
+                b[j, 6] -= mi * wxgz
+                b[j, 7] -= mi * wygx
+                b[j, 8] -= mi * wygy
+                b[j, 9] -= mi * wygz
+                b[j, 10] -= mi * wzgx
+                b[j, 11] -= mi * wzgy
+                b[j, 12] -= mi * wzgz
+                b[j, 13] -= 0.5 * mi * wf
+                b[j, 14] += 0.5 * mi * pvg
+                b[j, 15] = max(b[j, 15], mmu)
+            b[i, 0] += a0
+            b[i, 1] += a1
+            b[i, 2] += a2
+            b[i, 3] += dr
+            b[i, 4] += l00
+            b[i, 5] += l01
+            b[i, 6] += l02
+            b[i, 7] += l10
+            b[i, 8] += l11
+            b[i, 9] += l12
+            b[i, 10] += l20
+            b[i, 11] += l21
+            b[i, 12] += l22
+            b[i, 13] += dst
+            b[i, 14] += dav
+            b[i, 15] = max(b[i, 15], mumax)
+    for i in nb.prange(n):
+        tot = np.zeros(BUF_WIDTH)
+        for t in range(nchunk):
+            for q in range(BUF_WIDTH - 1):
+                tot[q] += buf[t, i, q]
+            tot[15] = max(tot[15], buf[t, i, 15])
+        acc[i, 0] = tot[0]
+        acc[i, 1] = tot[1]
+        acc[i, 2] = tot[2]
+        drho[i] = tot[3]
+        du_stress[i] = tot[13]
+        du_av[i] = tot[14]
+        ci = D[i, SOUND]
+        vsig[i] = ci + 0.6 * (alpha * ci + beta * tot[15])
+        ir = D[i, INVRHO]
+        r6 = deviatoric_rate_components(tot[4] * ir, tot[5] * ir, tot[6] * ir,
+                                        tot[7] * ir, tot[8] * ir, tot[9] * ir,
+                                        tot[10] * ir, tot[11] * ir, tot[12] * ir,
+                                        s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4], s[i, 5],
+                                        mu[i])
+        for q in range(6):
+            ds[i, q] = r6[q]

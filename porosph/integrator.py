@@ -124,14 +124,21 @@ class Integrator:
     """Advances :class:`Particles` in time.  ``spacing`` sets h = h_factor * spacing."""
 
     def __init__(self, particles: Particles, spacing: float,
-                 settings: NumericalSettings | None = None, rho_s: float = RHO_S):
+                 settings: NumericalSettings | None = None, rho_s: float = RHO_S,
+                 pairs: str = "half"):
         self.P = particles
         self.settings = settings or NumericalSettings()
         self.h = self.settings.h_factor * float(spacing)
         self.kind = kernel_id(self.settings.kernel)
         self.rho_s = float(rho_s)
-        self.nlist = VerletList(SUPPORT * self.h, self.settings.skin)
+        if pairs not in ("half", "full"):
+            raise ValueError(f"pairs={pairs!r} must be 'half' (each pair once) or 'full'")
+        self.pairs = pairs
+        self.nlist = VerletList(SUPPORT * self.h, self.settings.skin, half=pairs == "half")
         n = particles.n
+        self._nchunk = max(1, nb.get_num_threads())
+        self._buf = np.zeros((self._nchunk, n, equations.BUF_WIDTH)) if pairs == "half" else None
+        self._bounds = None
         self.acc = np.zeros((n, 3))
         self.drho = np.zeros(n)
         self.ds = np.zeros((n, 6))
@@ -158,6 +165,7 @@ class Integrator:
     def _maybe_rebuild(self):
         if self.nlist.needs_rebuild(self.P.x):
             order = self.nlist.rebuild(self.P.x)
+            self._bounds = None
             self.P.permute(order)
             for name in ("acc", "drho", "ds", "dus", "dua", "p", "regime"):
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
@@ -167,9 +175,22 @@ class Integrator:
         P, st = self.P, self.settings
         _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
                  self._D)
-        equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets, self.nlist.indices,
-                        self.h, self.kind, st.alpha, st.beta, self.acc, self.drho, self.ds,
-                        self.dus, self.dua, self.vsig)
+        if self.pairs == "full":
+            equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
+                            self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
+                            self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig)
+            return
+        nchunk = max(1, nb.get_num_threads())
+        if nchunk != self._nchunk:
+            self._nchunk = nchunk
+            self._buf = np.zeros((nchunk, self.P.n, equations.BUF_WIDTH))
+            self._bounds = None
+        if self._bounds is None:
+            self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
+        equations.rates_half(self._D, self._s_y, self._mu, self.nlist.offsets,
+                             self.nlist.indices, self._bounds, self.h, self.kind, st.alpha,
+                             st.beta, self._buf, self.acc, self.drho, self.ds, self.dus,
+                             self.dua, self.vsig)
 
     def timestep(self) -> float:
         st = self.settings

@@ -53,7 +53,7 @@ def _find(ukeys, key):
 
 
 @nb.njit(parallel=True, cache=True)
-def _build(x, keys, dims, r_list):
+def _build(x, keys, dims, r_list, half):
     ukeys, start = _cell_ranges(keys)
     nc = ukeys.shape[0]
     n = x.shape[0]
@@ -93,7 +93,7 @@ def _build(x, keys, dims, r_list):
                 if f < 0:
                     break
                 for j in range(start[f], start[f + 1]):
-                    if j == i:
+                    if j == i or (half and j < i):
                         continue
                     dx = x[i, 0] - x[j, 0]
                     dy = x[i, 1] - x[j, 1]
@@ -111,7 +111,7 @@ def _build(x, keys, dims, r_list):
                 if f < 0:
                     break
                 for j in range(start[f], start[f + 1]):
-                    if j == i:
+                    if j == i or (half and j < i):
                         continue
                     dx = x[i, 0] - x[j, 0]
                     dy = x[i, 1] - x[j, 1]
@@ -122,12 +122,14 @@ def _build(x, keys, dims, r_list):
     return offs, idx
 
 
-def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float):
-    """CSR list (offsets[N+1], indices) of all pairs with |x_i - x_j| < r_list.
+def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float,
+               half: bool = False):
+    """CSR list (offsets[N+1], indices) of all pairs with |x_i - x_j| < r_list; with
+    ``half`` only j > i (each pair once).
 
     ``x_sorted`` must already be in the order returned by :func:`cell_order` with cell size
     r_list."""
-    return _build(x_sorted, keys_sorted, np.asarray(dims, np.int64), float(r_list))
+    return _build(x_sorted, keys_sorted, np.asarray(dims, np.int64), float(r_list), half)
 
 
 @nb.njit(cache=True)
@@ -162,12 +164,13 @@ def max_displacement(x, x0):
 class VerletList:
     """Neighbour list with a skin, rebuilt when any particle moved more than skin/2."""
 
-    def __init__(self, support: float, skin_fraction: float = 0.1):
+    def __init__(self, support: float, skin_fraction: float = 0.1, half: bool = False):
         if skin_fraction < 0:
             raise ValueError(f"skin_fraction={skin_fraction} must be >= 0")
         self.support = float(support)
         self.skin = skin_fraction * self.support
         self.r_list = self.support + self.skin
+        self.half = bool(half)
         self.offsets = None
         self.indices = None
         self.x_built = None
@@ -183,7 +186,7 @@ class VerletList:
         per-particle array (x included) before using the list."""
         order, keys, dims = cell_order(x, self.r_list)
         xs = np.ascontiguousarray(x[order])
-        self.offsets, self.indices = build_list(xs, keys, dims, self.r_list)
+        self.offsets, self.indices = build_list(xs, keys, dims, self.r_list, self.half)
         self.x_built = xs.copy()
         self.builds += 1
         return order

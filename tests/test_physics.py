@@ -47,7 +47,7 @@ def test_velocity_gradient_of_rigid_rotation_is_antisymmetric_in_bulk():
     P = block((12, 12, 12), d, 0.35)
     w = 2.0
     P.v[:] = np.cross(np.array([0.0, 0.0, w]), P.x)
-    it = Integrator(P, d)
+    it = Integrator(P, d, pairs="full")  # velocity_gradient gathers over a full list
     L = np.zeros((P.n, 3, 3))
     velocity_gradient(it.P.x, it.P.v, it.P.m, it.P.rho, it.nlist.offsets, it.nlist.indices,
                       it.h, it.kind, L)
@@ -94,3 +94,18 @@ def test_settings_validation():
         NumericalSettings(cfl=2.0)
     with pytest.raises(ValueError, match="kernel"):
         NumericalSettings(kernel="gauss")
+
+
+def test_half_list_pair_loop_matches_gather_loop(short_collision):
+    """rates_half (each pair once, per-thread buffers) == rates (gather, full list)."""
+    sc, it, e0, p0 = short_collision
+    P = it.P.copy()
+    full = Integrator(P.copy(), sc.spacing, pairs="full")
+    half = Integrator(P.copy(), sc.spacing, pairs="half")
+    fo, ho = np.argsort(full.P.pid), np.argsort(half.P.pid)
+    for name, scale in (("acc", np.abs(full.acc).max()), ("drho", np.abs(full.drho).max()),
+                        ("ds", np.abs(full.ds).max()), ("dus", np.abs(full.dus).max()),
+                        ("dua", np.abs(full.dua).max()), ("vsig", full.vsig.max())):
+        a = getattr(full, name)[fo]
+        b = getattr(half, name)[ho]
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-11 * scale, err_msg=name)
