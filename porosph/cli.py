@@ -91,11 +91,77 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _add_pipeline(sub):
+    p = sub.add_parser("sweep", help="simulate table rows at a resolution tier (resumable)")
+    p.add_argument("--tier", default="ci", help="x4|x3|x2|x1.5|x1 or ci|book|paper")
+    p.add_argument("--subset", default="all",
+                   help="all | brackets | projectile_size | target_size | constant_ratio | "
+                        "porosity")
+    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--threads", type=int, default=None, help="numba threads per worker")
+    p.add_argument("--scheduler", default=None,
+                   help="dask.distributed scheduler address ('local' for a LocalCluster)")
+    p.add_argument("--max-wall", type=float, default=None, help="per-run wall limit [s]")
+    p.add_argument("--root", type=Path, default=None, help="results root (data/results)")
+    p.add_argument("--rerun-failed", action="store_true")
+    p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    p.set_defaults(func=cmd_sweep)
+    c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
+    c.add_argument("--tier", default="ci")
+    c.add_argument("--root", type=Path, default=None)
+    c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
+    c.set_defaults(func=cmd_compare)
+    b = sub.add_parser("bisect", help="our v_th of one configuration by bisection")
+    b.add_argument("--rt", type=float, default=10.0)
+    b.add_argument("--rp", type=float, default=6.0)
+    b.add_argument("--phi", type=float, default=0.35)
+    b.add_argument("--tier", default="ci")
+    b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
+    b.add_argument("--root", type=Path, default=None)
+    b.set_defaults(func=cmd_bisect)
+
+
+def cmd_sweep(args) -> int:
+    from . import replication as rp
+    scen = rp.select(args.subset)
+    tier = rp.tier_name(args.tier)
+    if args.list:
+        for s in scen:
+            print(s.name)
+        return 0
+    recs = rp.sweep(scen, tier, root=args.root, workers=args.workers, threads=args.threads,
+                    scheduler=args.scheduler, max_wall_s=args.max_wall,
+                    rerun_failed=args.rerun_failed)
+    bad = [s.name for s, r in recs.items() if r.get("status") != "ok"]
+    print(f"porosph sweep: {len(recs)}/{len(scen)} records at tier {tier}"
+          + (f"; not ok: {', '.join(bad)}" if bad else ""))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from . import replication as rp
+    res = rp.compare(args.tier, root=args.root, out_dir=args.out)
+    print(rp.format_comparison(res))
+    return 0
+
+
+def cmd_bisect(args) -> int:
+    from . import io
+    from . import replication as rp
+    from .material import check_filling_factor
+    check_filling_factor(args.phi)
+    res = rp.bisect_threshold((round(args.phi, 6), args.rt / 100, args.rp / 100), args.tier,
+                              tol=args.tol, root=args.root)
+    print(io.dumps(res))
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="porosph", description=__doc__)
     parser.add_argument("--version", action="version", version=f"porosph {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_run(sub)
+    _add_pipeline(sub)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -1,0 +1,465 @@
+"""Replication pipeline: the paper's table rows as scenarios, resolution tiers, resumable
+sweeps, thresholds by bisection, and the comparison with the published tables.
+
+Records live under ``data/results/<tier>/p<PHYSICS_VERSION>/<stem>.json`` (one per scenario,
+tier and physics version), written atomically: a sweep killed at any moment resumes with
+nothing lost or corrupted, and finished records are skipped.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import time
+import traceback
+from collections import defaultdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import io
+
+#: Bumped whenever a change can alter simulation outcomes (physics or numerics).
+PHYSICS_VERSION = 1
+
+PAPER_SPACING_MM = 2.6
+#: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm.
+TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0}
+TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1"}
+
+ROOT = Path(__file__).resolve().parents[1]
+PUBLISHED = ROOT / "data" / "published"
+RESULTS = ROOT / "data" / "results"
+
+
+def tier_name(tier: str) -> str:
+    t = TIER_ALIASES.get(tier, tier)
+    if t not in TIERS:
+        raise ValueError(f"tier={tier!r} is unknown; valid: {sorted(TIERS)} or aliases "
+                         f"{sorted(TIER_ALIASES)}")
+    return t
+
+
+def tier_spacing(tier: str) -> float:
+    """Lattice spacing [m] of a tier."""
+    return TIERS[tier_name(tier)] * PAPER_SPACING_MM / 1000.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One collision of the paper's tables (SI units)."""
+
+    phi: float
+    R_t: float
+    R_p: float
+    v: float
+    lattice: str = "cubic"
+    anchor: str = "corner"
+    rotate_target: float = 0.0
+    rotate_projectile: float = 0.0
+
+    @property
+    def config(self):
+        return (self.phi, self.R_t, self.R_p)
+
+    @property
+    def name(self) -> str:
+        from .simulation import scenario_name
+        return scenario_name(asdict(self))
+
+    def stem(self, spacing: float) -> str:
+        from .simulation import record_stem
+        return record_stem(dict(asdict(self), spacing=spacing))
+
+
+def _f(x):
+    return float(x)
+
+
+def published_runs(path: Path | None = None) -> list[dict]:
+    """Rows of runs.csv with typed values and a Scenario each."""
+    with open(path or PUBLISHED / "runs.csv") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for r in rows:
+        sc = Scenario(round(_f(r["phi"]), 6), _f(r["R_t_cm"]) / 100, _f(r["R_p_cm"]) / 100,
+                      _f(r["v_ms"]))
+        out.append(dict(r, scenario=sc, growth=r["growth"] == "Yes",
+                        neutral=r["neutral"] == "True",
+                        four_population=r["four_population"] == "True"))
+    return out
+
+
+def bracketing_scenarios(rows=None) -> list[Scenario]:
+    """The published bracketing pair (highest growth, lowest fragmentation speed) of every
+    configuration that has both, plus the single row of one-sided configurations."""
+    rows = rows or published_runs()
+    out = []
+    for c, b in published_brackets(rows).items():
+        for v in (b.v_grow, b.v_frag):
+            if v is not None:
+                out.append(Scenario(c[0], c[1], c[2], v))
+    return list(dict.fromkeys(out))
+
+
+def select(subset: str = "all") -> list[Scenario]:
+    """Scenarios of a named subset: 'all' (138 distinct runs), 'brackets' (bracketing pairs),
+    or a table name (projectile_size, target_size, constant_ratio, porosity)."""
+    rows = published_runs()
+    if subset == "all":
+        return distinct_scenarios(rows)
+    if subset == "brackets":
+        return bracketing_scenarios(rows)
+    tables = {r["table"] for r in rows}
+    if subset in tables:
+        return distinct_scenarios([r for r in rows if r["table"] == subset])
+    raise ValueError(f"subset={subset!r} is unknown; valid: all, brackets, {sorted(tables)}")
+
+
+def distinct_scenarios(rows=None) -> list[Scenario]:
+    seen = {}
+    for r in rows or published_runs():
+        seen.setdefault(r["scenario"], None)
+    return list(seen)
+
+
+@dataclass
+class Bracket:
+    """Highest growth and lowest fragmentation speed of a configuration."""
+
+    v_grow: float | None
+    v_frag: float | None
+
+    @property
+    def v_th(self):
+        """Midpoint (paper's definition); a one-sided bracket gives None."""
+        if self.v_grow is None or self.v_frag is None:
+            return None
+        return 0.5 * (self.v_grow + self.v_frag)
+
+    @property
+    def err(self):
+        if self.v_th is None:
+            return None
+        return 0.5 * (self.v_frag - self.v_grow)
+
+    @property
+    def kind(self) -> str:
+        if self.v_grow is not None and self.v_frag is not None:
+            return "bracket" if self.v_grow < self.v_frag else "inverted"
+        return "lower_limit" if self.v_grow is not None else "upper_limit"
+
+    def describe(self) -> str:
+        if self.kind == "lower_limit":
+            return f"> {self.v_grow:g}"
+        if self.kind == "upper_limit":
+            return f"< {self.v_frag:g}"
+        return f"{self.v_th:g} +- {self.err:g}"
+
+
+def bracket_of(outcomes) -> Bracket:
+    """Bracket from (v, growth) pairs."""
+    g = [v for v, grow in outcomes if grow]
+    f = [v for v, grow in outcomes if not grow]
+    return Bracket(max(g) if g else None, min(f) if f else None)
+
+
+def published_brackets(rows=None) -> dict:
+    by = defaultdict(set)
+    for r in rows or published_runs():
+        by[r["scenario"].config].add((r["scenario"].v, r["growth"]))
+    return {c: bracket_of(o) for c, o in by.items()}
+
+
+# ------------------------------------------------------------------------- records ---
+def record_dir(tier: str, root: Path | None = None) -> Path:
+    return (root or RESULTS) / tier_name(tier) / f"p{PHYSICS_VERSION}"
+
+
+def record_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
+    return record_dir(tier, root) / (sc.stem(tier_spacing(tier)) + ".json")
+
+
+def load_records(tier: str, root: Path | None = None) -> dict:
+    """Finished records of a tier by Scenario (failed runs included, flagged)."""
+    out = {}
+    d = record_dir(tier, root)
+    if not d.exists():
+        return out
+    for p in sorted(d.glob("*.json")):
+        try:
+            rec = io.read_json(p)
+        except (OSError, json.JSONDecodeError):
+            continue  # never produced by our atomic writes; ignore foreign debris
+        s = rec.get("scenario")
+        if s:
+            out[Scenario(**s)] = rec
+    return out
+
+
+def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
+                 max_wall_s: float | None = None, t_end: float = 1.0) -> dict:
+    """Simulate one scenario at a tier and write its record atomically (also on failure)."""
+    import numba
+
+    from .scenes import collision
+    from .simulation import run_collision
+
+    if threads:
+        numba.set_num_threads(threads)
+    path = record_path(sc, tier, root)
+    t0 = time.perf_counter()
+    try:
+        scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
+                          anchor=sc.anchor, rotate_target=sc.rotate_target,
+                          rotate_projectile=sc.rotate_projectile)
+        rec = run_collision(scene, t_end=t_end, progress=False, max_wall_s=max_wall_s)
+        rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented") else \
+            rec["stop_reason"]
+    except Exception as e:  # recorded, and the sweep goes on
+        rec = dict(status="failed", error=f"{type(e).__name__}: {e}",
+                   traceback=traceback.format_exc(), wall_s=time.perf_counter() - t0,
+                   provenance=io.provenance())
+    rec.update(scenario=asdict(sc), tier=tier_name(tier), physics_version=PHYSICS_VERSION)
+    io.write_json_atomic(path, rec)
+    return rec
+
+
+def _run_job(args):
+    sc, tier, root, threads, max_wall_s = args
+    rec = run_scenario(sc, tier, root, threads, max_wall_s)
+    return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
+
+
+def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
+          threads: int | None = None, scheduler: str | None = None,
+          max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False):
+    """Run every scenario without a finished record at ``tier``; returns the records.
+
+    Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
+    threads each (default: 1 per worker when several scenarios are pending, else all
+    cores).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
+    a cluster ("local" starts a LocalCluster)."""
+    from tqdm.auto import tqdm
+
+    tier = tier_name(tier)
+    done = load_records(tier, root)
+    todo = [s for s in dict.fromkeys(scenarios)
+            if s not in done or (rerun_failed and done[s].get("status") != "ok")]
+    ncores = os.cpu_count() or 1
+    if threads is None:
+        threads = 1 if len(todo) > 1 else ncores
+    if workers is None:
+        workers = max(1, ncores // threads)
+    jobs = [(s, tier, root, threads, max_wall_s) for s in todo]
+    bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
+    try:
+        if not jobs:
+            pass
+        elif scheduler:
+            from dask.distributed import Client, LocalCluster, as_completed
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                   processes=True) if scheduler == "local" else None
+            with Client(cluster or scheduler) as client:
+                for fut in as_completed(client.map(_run_job, jobs, pure=False)):
+                    fut.result()
+                    bar.update()
+            if cluster:
+                cluster.close()
+        elif workers == 1:
+            for j in jobs:
+                _run_job(j)
+                bar.update()
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
+            ctx = mp.get_context("spawn")  # numba/OpenMP state is not fork-safe
+            with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
+                for fut in done_iter([ex.submit(_run_job, j) for j in jobs]):
+                    fut.result()
+                    bar.update()
+    finally:
+        bar.close()
+    recs = load_records(tier, root)
+    return {s: recs[s] for s in dict.fromkeys(scenarios) if s in recs}
+
+
+def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
+                     bracket: Bracket | None = None, max_runs: int = 12,
+                     threads: int | None = None, progress: bool = False) -> dict:
+    """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
+    (default: the published one; one-sided brackets are widened by factors of 1.5)."""
+    phi, R_t, R_p = config
+    b = bracket or published_brackets().get(config) or Bracket(None, None)
+    lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
+    hi = b.v_frag if b.v_frag is not None else lo * 1.5
+    runs = []
+
+    def outcome(v):
+        sc = Scenario(phi, R_t, R_p, round(v, 4))
+        recs = load_records(tier, root)
+        rec = recs.get(sc) or run_scenario(sc, tier, root, threads)
+        if rec.get("status") != "ok":
+            raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
+        runs.append((sc.v, bool(rec["growth"])))
+        return bool(rec["growth"])
+
+    while not outcome(lo) and len(runs) < max_runs:
+        hi, lo = lo, lo / 1.5
+    while outcome(hi) and len(runs) < max_runs:
+        lo, hi = hi, hi * 1.5
+    while hi - lo > 2 * tol + 1e-9 and len(runs) < max_runs:
+        mid = round(0.5 * (lo + hi), 4)
+        if outcome(mid):
+            lo = mid
+        else:
+            hi = mid
+    ours = Bracket(lo, hi)
+    return dict(config=config, v_th=ours.v_th, err=ours.err, v_grow=lo, v_frag=hi, runs=runs,
+                converged=hi - lo <= 2 * tol + 1e-9)
+
+
+# ---------------------------------------------------------------------- comparison ---
+def power_law_fit(x, y, yerr=None):
+    """v = eta x^sigma by scipy curve_fit (in log space when errors are absent)."""
+    from scipy.optimize import curve_fit
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if len(x) < 3:
+        return None
+    sig = None if yerr is None else np.maximum(np.asarray(yerr, float), 1e-3)
+    p, cov = curve_fit(lambda t, e, s: e * t ** s, x, y, p0=(y[0] * x[0] ** 0.7, -0.7),
+                       sigma=sig, absolute_sigma=sig is not None, maxfev=20000)
+    err = np.sqrt(np.diag(cov))
+    return dict(eta=float(p[0]), eta_err=float(err[0]), sigma=float(p[1]),
+                sigma_err=float(err[1]), n=int(len(x)))
+
+
+def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) -> dict:
+    """Per-row agreement, per-configuration thresholds and refitted power laws.
+
+    Returns a dict with 'rows', 'configs', 'fits' and 'summary'; writes rows.csv,
+    configs.csv and fits.csv under ``out_dir`` when given."""
+    tier = tier_name(tier)
+    rows = published_runs()
+    recs = load_records(tier, root)
+    pub_b = published_brackets(rows)
+    row_out = []
+    ours_by_conf = defaultdict(set)
+    for r in rows:
+        sc = r["scenario"]
+        rec = recs.get(sc)
+        ok = rec is not None and rec.get("status") == "ok"
+        g = bool(rec["growth"]) if ok else None
+        if ok:
+            ours_by_conf[sc.config].add((sc.v, g))
+        row_out.append(dict(table=r["table"], name=r["name"], phi=sc.phi, R_t_cm=sc.R_t * 100,
+                            R_p_cm=sc.R_p * 100, v_ms=sc.v, published=r["growth"],
+                            ours=g, agree=None if g is None else g == r["growth"],
+                            published_neutral=r["neutral"],
+                            ours_neutral=rec.get("neutral") if ok else None,
+                            m1_over_mt=(rec["m1"] / rec["m_t"]) if ok else None,
+                            E_diss_frac=(rec["E_diss"] / rec["E_init"]) if ok else None,
+                            phi_largest=rec.get("phi_largest") if ok else None,
+                            wall_s=rec.get("wall_s") if rec else None,
+                            status=rec.get("status") if rec else "missing"))
+    for r in recs:  # bisection/extra runs of a configuration also count for our bracket
+        if recs[r].get("status") == "ok" and r.lattice == "cubic" and r.anchor == "corner":
+            ours_by_conf[r.config].add((r.v, bool(recs[r]["growth"])))
+    conf_out = []
+    for c, pb in pub_b.items():
+        ob = bracket_of(ours_by_conf[c]) if ours_by_conf[c] else Bracket(None, None)
+        inside = None
+        delta = None
+        if pb.v_th is not None and ob.v_th is not None:
+            inside = pb.v_grow <= ob.v_th <= pb.v_frag
+            delta = ob.v_th - pb.v_th
+        conf_out.append(dict(phi=c[0], R_t_cm=c[1] * 100, R_p_cm=c[2] * 100,
+                             published=pb.describe(), published_v_th=pb.v_th,
+                             published_err=pb.err, ours=ob.describe() if ours_by_conf[c]
+                             else "", ours_v_th=ob.v_th, ours_err=ob.err,
+                             ours_kind=ob.kind if ours_by_conf[c] else "none",
+                             inside_published_bracket=inside, delta_v_th=delta))
+    fits = []
+    with open(PUBLISHED / "fits.csv") as f:
+        pub_fits = {float(r["phi"]): r for r in csv.DictReader(f)}
+    for phi, pf in pub_fits.items():
+        sel = [c for c in conf_out if c["phi"] == phi and c["R_t_cm"] == 10.0
+               and c["ours_v_th"] is not None]
+        rp = [c["R_p_cm"] for c in sel]
+        vt = [c["ours_v_th"] for c in sel]
+        er = [c["ours_err"] for c in sel]
+        mp = [4 / 3 * math.pi * x ** 3 * phi * 2.0 for x in rp]  # grams (rho_s = 2 g/cm^3)
+        fr = power_law_fit(rp, vt, er) if len(sel) >= 3 else None
+        fm = power_law_fit(mp, vt, er) if len(sel) >= 3 else None
+        fits.append(dict(phi=phi, n=len(sel),
+                         eta_r=fr and fr["eta"], eta_r_err=fr and fr["eta_err"],
+                         sigma_r=fr and fr["sigma"], sigma_r_err=fr and fr["sigma_err"],
+                         eta_m=fm and fm["eta"], eta_m_err=fm and fm["eta_err"],
+                         sigma_m=fm and fm["sigma"], sigma_m_err=fm and fm["sigma_err"],
+                         pub_eta_r=float(pf["eta_r"]), pub_sigma_r=float(pf["sigma_r"]),
+                         pub_eta_m=float(pf["eta_m"]), pub_sigma_m=float(pf["sigma_m"])))
+    simulated = [r for r in row_out if r["agree"] is not None]
+    distinct = {(r["phi"], r["R_t_cm"], r["R_p_cm"], r["v_ms"]): r for r in simulated}
+    both = [c for c in conf_out if c["inside_published_bracket"] is not None]
+    summary = dict(tier=tier, spacing_mm=TIERS[tier] * PAPER_SPACING_MM,
+                   physics_version=PHYSICS_VERSION, rows=len(row_out),
+                   rows_simulated=len(simulated),
+                   rows_agree=sum(r["agree"] for r in simulated),
+                   distinct_simulated=len(distinct),
+                   distinct_agree=sum(r["agree"] for r in distinct.values()),
+                   configs=len(conf_out), configs_with_both=len(both),
+                   configs_inside_bracket=sum(c["inside_published_bracket"] for c in both),
+                   wall_s_total=float(sum(r.get("wall_s") or 0 for r in recs.values())))
+    res = dict(summary=summary, rows=row_out, configs=conf_out, fits=fits)
+    if out_dir:
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for key in ("rows", "configs", "fits"):
+            _write_csv(out_dir / f"{key}.csv", res[key])
+        io.write_json_atomic(out_dir / "summary.json", summary)
+    return res
+
+
+def _write_csv(path: Path, rows: list[dict]):
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as f:
+        if rows:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def format_comparison(res: dict) -> str:
+    s = res["summary"]
+    lines = [f"tier {s['tier']} (spacing {s['spacing_mm']:.2f} mm, physics v{s['physics_version']}):",
+             f"  table rows: {s['rows_agree']}/{s['rows_simulated']} agree "
+             f"({s['rows_simulated']} of {s['rows']} simulated); distinct runs "
+             f"{s['distinct_agree']}/{s['distinct_simulated']}",
+             f"  thresholds: {s['configs_inside_bracket']}/{s['configs_with_both']} "
+             f"configurations have our v_th inside the published bracket",
+             "  disagreeing rows:"]
+    seen = set()
+    for r in res["rows"]:
+        if r["agree"] is False and r["name"] not in seen:
+            seen.add(r["name"])
+            lines.append(f"    {r['name']}: paper {r['published']}, ours "
+                         f"{'Yes' if r['ours'] else 'No'} (m1/m_t = {r['m1_over_mt']:.3f})")
+    lines.append("  thresholds (published | ours | delta):")
+    for c in res["configs"]:
+        if c["ours"]:
+            d = "" if c["delta_v_th"] is None else f"{c['delta_v_th']:+.2f}"
+            lines.append(f"    {c['R_t_cm']:g}cm-{c['R_p_cm']:g}cm-{c['phi'] * 100:g}%: "
+                         f"{c['published']:>12} | {c['ours']:>12} | {d}")
+    lines.append("  power-law fits v_th = eta R_p^sigma (R_p in cm), ours vs paper:")
+    for f in res["fits"]:
+        if f["eta_r"] is not None:
+            lines.append(f"    phi={f['phi']:.2f}: eta_r {f['eta_r']:.1f}+-{f['eta_r_err']:.1f} "
+                         f"(paper {f['pub_eta_r']:g}), sigma_r {f['sigma_r']:.2f}+-"
+                         f"{f['sigma_r_err']:.2f} (paper {f['pub_sigma_r']:g}), n={f['n']}")
+        else:
+            lines.append(f"    phi={f['phi']:.2f}: too few thresholds ({f['n']}) to fit")
+    return "\n".join(lines)

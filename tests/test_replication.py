@@ -1,0 +1,117 @@
+"""Pipeline: scenarios, brackets, resumable sweeps, bisection, comparison."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from porosph import replication as rp
+
+SMALL = [rp.Scenario(0.35, 0.04, 0.02, v) for v in (1.0, 30.0)]
+
+
+def test_published_brackets_match_the_paper():
+    b = rp.published_brackets()
+    ref = b[(0.35, 0.10, 0.06)]
+    assert (ref.v_grow, ref.v_frag, ref.v_th, ref.err) == (12.0, 12.5, 12.25, 0.25)
+    assert b[(0.35, 0.10, 0.02)].kind == "lower_limit"  # 10cm-2cm-35 %: growth only
+    assert b[(0.39, 0.10, 0.06)].kind == "upper_limit"
+    assert len(rp.select("all")) == 138
+    assert all(len({s.config for s in rp.select("brackets") if s.config == c}) == 1
+               for c in b)
+
+
+def test_tiers():
+    assert rp.tier_spacing("ci") == pytest.approx(0.0104)
+    assert rp.tier_spacing("x1") == pytest.approx(0.0026)
+    with pytest.raises(ValueError, match="tier"):
+        rp.tier_name("x7")
+
+
+def test_sweep_writes_atomic_records_and_skips_finished(tmp_path):
+    recs = rp.sweep(SMALL, "ci", root=tmp_path, workers=1, threads=1, progress=False)
+    assert set(recs) == set(SMALL)
+    assert all(r["status"] == "ok" for r in recs.values())
+    assert recs[SMALL[0]]["growth"] is True and recs[SMALL[1]]["growth"] is False
+    files = sorted(rp.record_dir("ci", tmp_path).iterdir())
+    assert len(files) == 2 and all(f.suffix == ".json" for f in files)
+    mt = [f.stat().st_mtime_ns for f in files]
+    rp.sweep(SMALL, "ci", root=tmp_path, workers=1, threads=1, progress=False)
+    assert [f.stat().st_mtime_ns for f in files] == mt  # nothing re-run
+
+
+def test_failing_run_is_recorded_and_sweep_goes_on(tmp_path):
+    bad = rp.Scenario(0.35, 0.04, 0.001, 5.0)  # projectile too small for the tier
+    recs = rp.sweep([bad, SMALL[1]], "ci", root=tmp_path, workers=1, threads=1,
+                    progress=False)
+    assert recs[bad]["status"] == "failed" and "spacing" in recs[bad]["error"]
+    assert recs[SMALL[1]]["status"] == "ok"
+
+
+def test_killed_sweep_resumes_losslessly(tmp_path):
+    scen = [rp.Scenario(0.35, 0.04, 0.02, v) for v in (1.0, 2.0, 3.0, 30.0)]
+    code = textwrap.dedent(f"""
+        from porosph import replication as rp
+        from pathlib import Path
+        scen = [rp.Scenario(0.35, 0.04, 0.02, v) for v in (1.0, 2.0, 3.0, 30.0)]
+        rp.sweep(scen, "ci", root=Path({str(tmp_path)!r}), workers=1, threads=1,
+                 progress=False)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    d = rp.record_dir("ci", tmp_path)
+    t0 = time.time()
+    while time.time() - t0 < 120 and not (d.exists() and any(d.glob("*.json"))):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    first = {p.name: p.read_text() for p in d.glob("*.json")}
+    assert 1 <= len(first) < 4
+    for text in first.values():
+        json.loads(text)  # complete, parseable
+    recs = rp.sweep(scen, "ci", root=tmp_path, workers=1, threads=1, progress=False)
+    assert len(recs) == 4 and all(r["status"] == "ok" for r in recs.values())
+    for name, text in first.items():
+        assert (d / name).read_text() == text  # finished records untouched
+    assert not [p for p in d.iterdir() if p.suffix != ".json"]  # no temp debris
+
+
+def test_dask_local_cluster(tmp_path):
+    pytest.importorskip("distributed")
+    recs = rp.sweep(SMALL[:1], "ci", root=tmp_path, workers=1, scheduler="local",
+                    progress=False)
+    assert recs[SMALL[0]]["status"] == "ok"
+
+
+def test_bisection_converges_to_tolerance(tmp_path):
+    res = rp.bisect_threshold((0.35, 0.04, 0.02), "ci", tol=2.0, root=tmp_path,
+                              bracket=rp.Bracket(1.0, 30.0))
+    assert res["converged"] and res["v_frag"] - res["v_grow"] <= 4.0 + 1e-9
+    outcomes = dict(res["runs"])
+    assert all(outcomes[v] for v in outcomes if v <= res["v_grow"])
+    assert not any(outcomes[v] for v in outcomes if v >= res["v_frag"])
+
+
+def test_compare_counts_agreement(tmp_path):
+    ref = [rp.Scenario(0.35, 0.10, 0.06, v) for v in (12.0, 12.5)]
+    d = rp.record_dir("ci", tmp_path)
+    d.mkdir(parents=True)
+    from porosph import io
+    for sc, g in zip(ref, (True, True)):  # hand-made records: ours grows at both speeds
+        io.write_json_atomic(rp.record_path(sc, "ci", tmp_path),
+                             dict(scenario=sc.__dict__, status="ok", growth=g, m1=3.5,
+                                  m_t=2.9, E_diss=1.0, E_init=1.0, neutral=False,
+                                  phi_largest=0.4, wall_s=1.0))
+    res = rp.compare("ci", root=tmp_path, out_dir=tmp_path / "cmp")
+    s = res["summary"]
+    # the two speeds appear in all four tables: 8 rows, 2 distinct, one disagreement
+    assert s["rows_simulated"] == 8 and s["distinct_simulated"] == 2
+    assert s["distinct_agree"] == 1
+    conf = [c for c in res["configs"] if c["R_p_cm"] == 6.0 and c["phi"] == 0.35][0]
+    assert conf["ours_kind"] == "lower_limit" and conf["ours"] == "> 12.5"
+    assert (tmp_path / "cmp" / "rows.csv").exists()
+    assert "10cm-6cm-35%-12.5m/s" in rp.format_comparison(res)
