@@ -111,6 +111,19 @@ def _add_pipeline(sub):
     c.add_argument("--root", type=Path, default=None)
     c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
     c.set_defaults(func=cmd_compare)
+    bl = sub.add_parser("baseline", help="write the CI baseline from committed records")
+    bl.add_argument("--tier", default="ci")
+    bl.add_argument("--subset", default="brackets")
+    bl.add_argument("--limit", type=int, default=None, help="first N scenarios of the subset")
+    bl.add_argument("--budget-s", type=float, default=None,
+                    help="choose the bracketing pairs that fit this wall time on 2 workers")
+    bl.add_argument("--root", type=Path, default=None)
+    bl.add_argument("--out", type=Path, default=None)
+    bl.set_defaults(func=cmd_baseline)
+    ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
+    ck.add_argument("--baseline", type=Path, default=None)
+    ck.add_argument("--workers", type=int, default=2)
+    ck.set_defaults(func=cmd_check)
     b = sub.add_parser("bisect", help="our v_th of one configuration by bisection")
     b.add_argument("--rt", type=float, default=10.0)
     b.add_argument("--rp", type=float, default=6.0)
@@ -119,6 +132,39 @@ def _add_pipeline(sub):
     b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
     b.add_argument("--root", type=Path, default=None)
     b.set_defaults(func=cmd_bisect)
+
+
+def cmd_baseline(args) -> int:
+    from . import io
+    from . import replication as rp
+    if args.budget_s:
+        scen = rp.budgeted_subset(args.tier, args.budget_s, root=args.root)
+    else:
+        scen = rp.select(args.subset)[: args.limit]
+    base = rp.make_baseline(args.tier, scen, root=args.root)
+    path = args.out or rp.BASELINES / f"{rp.tier_name(args.tier)}.json"
+    io.write_json_atomic(path, base)
+    print(f"baseline {path}: {base['agree']}/{base['simulated']} runs agree with the "
+          f"tables; {base['wall_s']:.0f} s of simulation (1 thread each)")
+    return 0
+
+
+def cmd_check(args) -> int:
+    import tempfile
+
+    from . import replication as rp
+    with tempfile.TemporaryDirectory(prefix="porosph-ci-") as tmp:
+        base = args.baseline or rp.BASELINES / "x4.json"
+        res = rp.ci_check(base, Path(tmp), workers=args.workers)
+    print(f"porosph check: {res['agree']}/{res['simulated']} runs agree with the tables "
+          f"(baseline {res['baseline_agree']}/{res['baseline_simulated']}); "
+          f"{res['wall_s']:.0f} s wall")
+    for k, (old, new) in res["changed"].items():
+        print(f"  outcome changed vs baseline: {k}: growth {old} -> {new}")
+    for k in res["failed"]:
+        print(f"  run failed: {k}")
+    print("porosph check: " + ("PASSED" if res["passed"] else "FAILED"))
+    return 0 if res["passed"] else 1
 
 
 def cmd_sweep(args) -> int:

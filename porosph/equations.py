@@ -53,15 +53,49 @@ def pack_row(D, i, x, v, m, rho, p, s, c):
     D[i, TAU0 + 5] = s[i, 5] * f
 
 
+@nb.njit(cache=True, inline="always", fastmath=True)
+def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta):
+    """Kernel gradient g = grad_i W_ij, relative velocity w = v_i - v_j, the stress part
+    f = (tau_i + tau_j) . g and the artificial viscosity Pi_ij of one interacting pair.
+
+    Pi_ij = (-alpha cbar mu_ij + beta mu_ij^2)/rhobar (Monaghan 1992) with the branch-free
+    mu_ij = h min(w.r, 0)/(r^2 + 0.01 h^2); 1/rhobar is the pair mean of 1/rho (equal to
+    2nd order in the density contrast, one division less per pair)."""
+    # one sqrt and one division give r/h and h/r; coincident particles (r = 0) have a zero
+    # separation vector, so any finite F gives a zero gradient
+    rinv = 1.0 / math.sqrt(max(r2, tiny2))
+    f = grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
+    gx = f * dx
+    gy = f * dy
+    gz = f * dz
+    wx = D[i, 3] - D[j, 3]
+    wy = D[i, 4] - D[j, 4]
+    wz = D[i, 5] - D[j, 5]
+    sxx = D[i, 10] + D[j, 10]
+    syy = D[i, 11] + D[j, 11]
+    szz = D[i, 12] + D[j, 12]
+    sxy = D[i, 13] + D[j, 13]
+    sxz = D[i, 14] + D[j, 14]
+    syz = D[i, 15] + D[j, 15]
+    fx = sxx * gx + sxy * gy + sxz * gz
+    fy = sxy * gx + syy * gy + syz * gz
+    fz = sxz * gx + syz * gy + szz * gz
+    muij = h * min(wx * dx + wy * dy + wz * dz, 0.0) / (r2 + eps2)
+    pi_ij = (-0.5 * alpha * (D[i, SOUND] + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
+        D[i, INVRHO] + D[j, INVRHO])
+    return gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, -muij
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
           acc, drho, ds, du_stress, du_av, vsig):
-    """Evaluate all time derivatives from the packed state D (see :func:`pack_row`).
+    """Evaluate all time derivatives from the packed state D (see :func:`pack_row`) over a
+    full neighbour list (gather form: each pair visited from both sides).
 
     Writes acc (N,3), drho (N), ds (N,6), du_stress, du_av and the signal speed vsig
     (c_i + 0.6 (alpha c_i + beta max_j |mu_ij|), Monaghan 1992, eq. 4.12) for the time step.
-    Branch-free artificial viscosity: mu_ij = h min(v_ij.r_ij, 0)/(r^2 + 0.01 h^2).
-    fastmath only reassociates; each pair term stays antisymmetric in (i, j)."""
+    fastmath only reassociates; each pair term stays antisymmetric in (i, j).  The
+    production path is :func:`rates_half`; this form is its independent check."""
     n = D.shape[0]
     supp2 = 4.0 * h * h
     eps2 = 0.01 * h * h
@@ -69,20 +103,6 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
     for i in nb.prange(n):
-        xi0 = D[i, 0]
-        xi1 = D[i, 1]
-        xi2 = D[i, 2]
-        vi0 = D[i, 3]
-        vi1 = D[i, 4]
-        vi2 = D[i, 5]
-        irhoi = D[i, INVRHO]
-        ci = D[i, SOUND]
-        t0 = D[i, 10]
-        t1 = D[i, 11]
-        t2 = D[i, 12]
-        t3 = D[i, 13]
-        t4 = D[i, 14]
-        t5 = D[i, 15]
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0
@@ -99,24 +119,18 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
         dst = 0.0
         dav = 0.0
         mumax = 0.0
+        irhoi = D[i, INVRHO]
+        ci = D[i, SOUND]
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
-            dx = xi0 - D[j, 0]
-            dy = xi1 - D[j, 1]
-            dz = xi2 - D[j, 2]
+            dx = D[i, 0] - D[j, 0]
+            dy = D[i, 1] - D[j, 1]
+            dz = D[i, 2] - D[j, 2]
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= supp2:
                 continue
-            # one sqrt and one division give r/h and h/r; coincident particles (r = 0)
-            # have zero separation vector, so any finite F gives zero gradient
-            rinv = 1.0 / math.sqrt(max(r2, tiny2))
-            f = grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
-            gx = f * dx
-            gy = f * dy
-            gz = f * dz
-            wx = vi0 - D[j, 3]
-            wy = vi1 - D[j, 4]
-            wz = vi2 - D[j, 5]
+            gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
+                D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
             mj = D[j, MASS]
             vg = wx * gx + wy * gy + wz * gz
             dr += mj * vg
@@ -129,28 +143,12 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
             l20 -= mj * wz * gx
             l21 -= mj * wz * gy
             l22 -= mj * wz * gz
-            sxx = t0 + D[j, 10]
-            syy = t1 + D[j, 11]
-            szz = t2 + D[j, 12]
-            sxy = t3 + D[j, 13]
-            sxz = t4 + D[j, 14]
-            syz = t5 + D[j, 15]
-            fx = sxx * gx + sxy * gy + sxz * gz
-            fy = sxy * gx + syy * gy + syz * gz
-            fz = sxz * gx + syz * gy + szz * gz
-            vr = wx * dx + wy * dy + wz * dz
-            muij = h * min(vr, 0.0) / (r2 + eps2)
-            # Pi_ij = (-alpha cbar mu + beta mu^2) / rhobar (Monaghan 1992); 1/rhobar is
-            # taken as the pair mean of 1/rho (equal to 2nd order in the density contrast,
-            # and one division less per pair)
-            pi_ij = (-0.5 * alpha * (ci + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
-                irhoi + D[j, INVRHO])
-            mumax = max(mumax, -muij)
             a0 += mj * (fx - pi_ij * gx)
             a1 += mj * (fy - pi_ij * gy)
             a2 += mj * (fz - pi_ij * gz)
             dst -= 0.5 * mj * (wx * fx + wy * fy + wz * fz)
             dav += 0.5 * mj * pi_ij * vg
+            mumax = max(mumax, mmu)
         acc[i, 0] = a0
         acc[i, 1] = a1
         acc[i, 2] = a2
@@ -226,21 +224,7 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
             for q in range(BUF_WIDTH):
                 b[i, q] = 0.0
         for i in range(bounds[t], bounds[t + 1]):
-            xi0 = D[i, 0]
-            xi1 = D[i, 1]
-            xi2 = D[i, 2]
-            vi0 = D[i, 3]
-            vi1 = D[i, 4]
-            vi2 = D[i, 5]
             mi = D[i, MASS]
-            irhoi = D[i, INVRHO]
-            ci = D[i, SOUND]
-            t0 = D[i, 10]
-            t1 = D[i, 11]
-            t2 = D[i, 12]
-            t3 = D[i, 13]
-            t4 = D[i, 14]
-            t5 = D[i, 15]
             a0 = 0.0
             a1 = 0.0
             a2 = 0.0
@@ -259,20 +243,14 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
             mumax = 0.0
             for k in range(offsets[i], offsets[i + 1]):
                 j = nbrs[k]
-                dx = xi0 - D[j, 0]
-                dy = xi1 - D[j, 1]
-                dz = xi2 - D[j, 2]
+                dx = D[i, 0] - D[j, 0]
+                dy = D[i, 1] - D[j, 1]
+                dz = D[i, 2] - D[j, 2]
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 >= supp2:
                     continue
-                rinv = 1.0 / math.sqrt(max(r2, tiny2))
-                f = grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
-                gx = f * dx
-                gy = f * dy
-                gz = f * dz
-                wx = vi0 - D[j, 3]
-                wy = vi1 - D[j, 4]
-                wz = vi2 - D[j, 5]
+                gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
+                    D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
                 mj = D[j, MASS]
                 vg = wx * gx + wy * gy + wz * gz
                 wxgx = wx * gx
@@ -284,25 +262,11 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
                 wzgx = wz * gx
                 wzgy = wz * gy
                 wzgz = wz * gz
-                sxx = t0 + D[j, 10]
-                syy = t1 + D[j, 11]
-                szz = t2 + D[j, 12]
-                sxy = t3 + D[j, 13]
-                sxz = t4 + D[j, 14]
-                syz = t5 + D[j, 15]
-                fx = sxx * gx + sxy * gy + sxz * gz
-                fy = sxy * gx + syy * gy + syz * gz
-                fz = sxz * gx + syz * gy + szz * gz
-                vr = wx * dx + wy * dy + wz * dz
-                muij = h * min(vr, 0.0) / (r2 + eps2)
-                pi_ij = (-0.5 * alpha * (ci + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
-                    irhoi + D[j, INVRHO])
                 px = fx - pi_ij * gx
                 py = fy - pi_ij * gy
                 pz = fz - pi_ij * gz
                 wf = wx * fx + wy * fy + wz * fz
                 pvg = pi_ij * vg
-                mmu = -muij
                 # i side
                 a0 += mj * px
                 a1 += mj * py

@@ -85,28 +85,21 @@ def _build(x, keys, dims, r_list, half):
                         m += 1
     r2 = r_list * r_list
     count = np.zeros(n + 1, np.int64)
-    for c in nb.prange(nc):
-        for i in range(start[c], start[c + 1]):
-            cnt = 0
-            for m in range(27):
-                f = ncell[c, m]
-                if f < 0:
-                    break
-                for j in range(start[f], start[f + 1]):
-                    if j == i or (half and j < i):
-                        continue
-                    dx = x[i, 0] - x[j, 0]
-                    dy = x[i, 1] - x[j, 1]
-                    dz = x[i, 2] - x[j, 2]
-                    if dx * dx + dy * dy + dz * dz < r2:
-                        cnt += 1
-            count[i + 1] = cnt
+    _scan(x, start, ncell, r2, half, count, np.empty(0, np.int32), False)  # count
     offs = np.cumsum(count)
     idx = np.empty(offs[n], np.int32)
-    for c in nb.prange(nc):
+    _scan(x, start, ncell, r2, half, offs, idx, True)  # fill
+    return offs, idx
+
+
+@nb.njit(parallel=True, cache=True)
+def _scan(x, start, ncell, r2, half, offs, idx, fill):
+    """Visit all pairs closer than sqrt(r2).  Counting pass (fill False): offs[i + 1] =
+    number of neighbours of i.  Fill pass: idx[offs[i]:offs[i + 1]] = neighbours of i."""
+    for c in nb.prange(start.shape[0] - 1):
         for i in range(start[c], start[c + 1]):
-            p = offs[i]
-            for m in range(27):
+            p = offs[i] if fill else 0
+            for m in range(ncell.shape[1]):
                 f = ncell[c, m]
                 if f < 0:
                     break
@@ -117,9 +110,11 @@ def _build(x, keys, dims, r_list, half):
                     dy = x[i, 1] - x[j, 1]
                     dz = x[i, 2] - x[j, 2]
                     if dx * dx + dy * dy + dz * dz < r2:
-                        idx[p] = j
+                        if fill:
+                            idx[p] = j
                         p += 1
-    return offs, idx
+            if not fill:
+                offs[i + 1] = p
 
 
 def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float,

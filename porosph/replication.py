@@ -463,3 +463,80 @@ def format_comparison(res: dict) -> str:
         else:
             lines.append(f"    phi={f['phi']:.2f}: too few thresholds ({f['n']}) to fit")
     return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------ CI check ---
+BASELINES = ROOT / "data" / "baselines"
+
+
+def outcome_agreement(recs: dict, rows=None) -> dict:
+    """Agreement of records (by Scenario) with the published outcome of each distinct run."""
+    pub = {}
+    for r in rows or published_runs():
+        pub[r["scenario"]] = r["growth"]
+    ok = {s: bool(r["growth"]) for s, r in recs.items() if r.get("status") == "ok"}
+    agree = {s.name: ok[s] == pub[s] for s in ok if s in pub}
+    return dict(simulated=len(agree), agree=int(sum(agree.values())),
+                per_run={k: bool(v) for k, v in sorted(agree.items())},
+                outcomes={s.name: g for s, g in sorted(ok.items(), key=lambda t: t[0].name)})
+
+
+def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:
+    """Baseline from the committed records of ``scenarios`` at ``tier`` (what we measured)."""
+    recs = load_records(tier, root)
+    missing = [s.name for s in scenarios if s not in recs]
+    if missing:
+        raise ValueError(f"no record at tier {tier} for: {', '.join(missing)}")
+    sel = {s: recs[s] for s in scenarios}
+    ag = outcome_agreement(sel)
+    return dict(tier=tier_name(tier), physics_version=PHYSICS_VERSION,
+                scenarios=[asdict(s) for s in scenarios], agree=ag["agree"],
+                simulated=ag["simulated"], outcomes=ag["outcomes"],
+                wall_s=float(sum(r.get("wall_s") or 0 for r in sel.values())),
+                numba_threads=1)
+
+
+def budgeted_subset(tier: str, budget_s: float, workers: int = 2,
+                    root: Path | None = None) -> list[Scenario]:
+    """Bracketing pairs of as many configurations as fit in ``budget_s`` of wall time on
+    ``workers`` single-thread workers, cheapest configurations first (measured walls of
+    the committed records at ``tier``)."""
+    recs = load_records(tier, root)
+    by = defaultdict(list)
+    for s in bracketing_scenarios():
+        by[s.config].append(s)
+    cost = {}
+    for c, ss in by.items():
+        if all(s in recs and recs[s].get("status") == "ok" for s in ss):
+            cost[c] = sum(recs[s]["wall_s"] for s in ss)
+    chosen, total = [], 0.0
+    for c in sorted(cost, key=cost.get):
+        if (total + cost[c]) / workers > budget_s:
+            break
+        total += cost[c]
+        chosen.extend(by[c])
+    return chosen
+
+
+def ci_check(baseline: Path, root: Path, workers: int = 2, progress: bool = True) -> dict:
+    """Re-simulate the baseline's scenarios from scratch under ``root`` and compare.
+
+    Fails (``passed`` False) if the outcome agreement with the published tables falls
+    below the committed baseline.  Outcome changes against the baseline are listed."""
+    base = io.read_json(baseline)
+    if base["physics_version"] != PHYSICS_VERSION:
+        raise ValueError(f"baseline {baseline} is for physics version "
+                         f"{base['physics_version']}, the code is {PHYSICS_VERSION}: "
+                         "measure a new baseline (porosph baseline) and commit it")
+    scen = [Scenario(**s) for s in base["scenarios"]]
+    t0 = time.perf_counter()
+    recs = sweep(scen, base["tier"], root=root, workers=workers, threads=1,
+                 progress=progress)
+    ag = outcome_agreement(recs)
+    changed = {k: (base["outcomes"].get(k), v) for k, v in ag["outcomes"].items()
+               if base["outcomes"].get(k) != v}
+    failed = [s.name for s, r in recs.items() if r.get("status") != "ok"]
+    return dict(passed=ag["agree"] >= base["agree"] and not failed, agree=ag["agree"],
+                simulated=ag["simulated"], baseline_agree=base["agree"],
+                baseline_simulated=base["simulated"], changed=changed, failed=failed,
+                wall_s=time.perf_counter() - t0)

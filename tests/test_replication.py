@@ -115,3 +115,22 @@ def test_compare_counts_agreement(tmp_path):
     assert conf["ours_kind"] == "lower_limit" and conf["ours"] == "> 12.5"
     assert (tmp_path / "cmp" / "rows.csv").exists()
     assert "10cm-6cm-35%-12.5m/s" in rp.format_comparison(res)
+
+
+def test_ci_check_against_a_baseline(tmp_path, monkeypatch):
+    """A baseline made from committed records passes when re-simulated, and fails when the
+    baseline claims more agreement than the code delivers."""
+    from porosph import io
+    # two of the paper's runs are needed for agreement; use small stand-ins by patching
+    # the published table lookup to our SMALL scenarios (1 m/s grows, 30 m/s fragments)
+    rows = [dict(scenario=SMALL[0], growth=True), dict(scenario=SMALL[1], growth=False)]
+    monkeypatch.setattr(rp, "published_runs", lambda path=None: rows)
+    rp.sweep(SMALL, "ci", root=tmp_path / "committed", workers=1, threads=1, progress=False)
+    base = rp.make_baseline("ci", SMALL, root=tmp_path / "committed")
+    assert base["agree"] == 2 and base["simulated"] == 2
+    bpath = io.write_json_atomic(tmp_path / "base.json", base)
+    res = rp.ci_check(bpath, tmp_path / "fresh", workers=1, progress=False)
+    assert res["passed"] and res["changed"] == {} and res["agree"] == 2
+    base["agree"] = 3  # a baseline the code cannot reach
+    io.write_json_atomic(bpath, base)
+    assert not rp.ci_check(bpath, tmp_path / "fresh2", workers=1, progress=False)["passed"]
