@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.porosph-installed
 
-.PHONY: demo test bench clean-cache
+.PHONY: demo test test-fast check bench clean-cache
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -16,8 +16,17 @@ $(STAMP): environment.txt pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/porosph run --rt 10 --rp 6 --phi 0.35 --v 25 --spacing-mm 12 --out runs/demo
 
-test: $(STAMP) clean-cache
+# The test command of the README and of CI: the unit/physics suite (about a minute), then
+# the replication check: re-simulate the committed CI subset of the paper's table rows at
+# the ci tier (data/baselines/x4.json, about 10 minutes on 2 cores) and fail if the outcome
+# agreement with the tables falls below the committed baseline.
+test: test-fast check
+
+test-fast: $(STAMP) clean-cache
 	$(PY) -m pytest -q
+
+check: $(STAMP)
+	$(VENV)/bin/porosph check --baseline data/baselines/x4.json
 
 bench: $(STAMP)
 	$(PY) benchmarks/step_throughput.py

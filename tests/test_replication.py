@@ -134,3 +134,19 @@ def test_ci_check_against_a_baseline(tmp_path, monkeypatch):
     base["agree"] = 3  # a baseline the code cannot reach
     io.write_json_atomic(bpath, base)
     assert not rp.ci_check(bpath, tmp_path / "fresh2", workers=1, progress=False)["passed"]
+
+
+def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
+    from porosph import io
+    ref = rp.published_brackets()
+    cheap, dear = (0.35, 0.10, 0.06), (0.35, 0.10, 0.10)
+    for conf, wall in ((cheap, 10.0), (dear, 100.0)):
+        b = ref[conf]
+        for v in (b.v_grow, b.v_frag):
+            sc = rp.Scenario(*conf, v)
+            io.write_json_atomic(rp.record_path(sc, "ci", tmp_path),
+                                 dict(scenario=sc.__dict__, status="ok", growth=True,
+                                      wall_s=wall))
+    got = rp.budgeted_subset("ci", 50.0, workers=2, root=tmp_path)
+    assert {s.config for s in got} == {cheap} and len(got) == 2
+    assert len(rp.budgeted_subset("ci", 1000.0, workers=2, root=tmp_path)) == 4
