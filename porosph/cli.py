@@ -164,6 +164,8 @@ def cmd_check(args) -> int:
     for k in res["failed"]:
         print(f"  run failed: {k}")
     print("porosph check: " + ("PASSED" if res["passed"] else "FAILED"))
+    # the check is one test; its closing line in the plain form test runners print
+    print(f"check: {int(res['passed'])} passed, {int(not res['passed'])} failed")
     return 0 if res["passed"] else 1
 
 
