@@ -29,18 +29,17 @@ from .material import deviatoric_rate_components
 
 
 # Columns of the packed neighbour-data array D (one row per particle, read for every j).
-X0, V0, VOL, MASS, INVRHO, SOUND, TAU0 = 0, 3, 6, 7, 8, 9, 10
-PACK_WIDTH = 16
+X0, V0, MASS, INVRHO, SOUND, TAU0 = 0, 3, 6, 7, 8, 9
+PACK_WIDTH = 15
 
 
 @nb.njit(cache=True, inline="always")
 def pack_row(D, i, x, v, m, rho, p, s, c):
-    """Fill row i of D: x, v, m/rho, m, 1/rho, c and tau = sigma/rho^2 (sigma = -p I + S)."""
+    """Fill row i of D: x, v, m, 1/rho, c and tau = sigma/rho^2 (sigma = -p I + S)."""
     for q in range(3):
         D[i, X0 + q] = x[i, q]
         D[i, V0 + q] = v[i, q]
     r = rho[i]
-    D[i, VOL] = m[i] / r
     D[i, MASS] = m[i]
     D[i, INVRHO] = 1.0 / r
     D[i, SOUND] = c
@@ -71,12 +70,12 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     wx = D[i, 3] - D[j, 3]
     wy = D[i, 4] - D[j, 4]
     wz = D[i, 5] - D[j, 5]
-    sxx = D[i, 10] + D[j, 10]
-    syy = D[i, 11] + D[j, 11]
-    szz = D[i, 12] + D[j, 12]
-    sxy = D[i, 13] + D[j, 13]
-    sxz = D[i, 14] + D[j, 14]
-    syz = D[i, 15] + D[j, 15]
+    sxx = D[i, TAU0 + 0] + D[j, TAU0 + 0]
+    syy = D[i, TAU0 + 1] + D[j, TAU0 + 1]
+    szz = D[i, TAU0 + 2] + D[j, TAU0 + 2]
+    sxy = D[i, TAU0 + 3] + D[j, TAU0 + 3]
+    sxz = D[i, TAU0 + 4] + D[j, TAU0 + 4]
+    syz = D[i, TAU0 + 5] + D[j, TAU0 + 5]
     fx = sxx * gx + sxy * gy + sxz * gz
     fy = sxy * gx + syy * gy + syz * gz
     fz = sxz * gx + syz * gy + szz * gz
@@ -190,8 +189,9 @@ def velocity_gradient(x, v, m, rho, offsets, nbrs, h, kind, out):
                     out[i, a, b] += volj * dv * g[b]
 
 
-# Accumulator columns of the per-chunk buffers used by rates_half.
-_ACC, _DRHO, _L, _DST, _DAV, _MUMAX, BUF_WIDTH = 0, 3, 4, 13, 14, 15, 16
+# Accumulator columns of the per-chunk buffers used by rates_half:
+# per particle: acc (3), drho, L (9), du_stress, du_av, max |mu_ij|
+BUF_WIDTH = 16
 
 
 def chunk_bounds(offsets: np.ndarray, nchunk: int) -> np.ndarray:
