@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.porosph-installed
 
-.PHONY: demo test test-fast check bench clean-cache
+.PHONY: demo test test-fast check book bench clean-cache
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -27,6 +27,9 @@ test-fast: $(STAMP) clean-cache
 
 check: $(STAMP)
 	$(VENV)/bin/porosph check --baseline data/baselines/x4.json
+
+book: $(STAMP)
+	$(VENV)/bin/porosph book
 
 bench: $(STAMP)
 	$(PY) benchmarks/step_throughput.py

@@ -124,6 +124,8 @@ def _add_pipeline(sub):
     ck.add_argument("--baseline", type=Path, default=None)
     ck.add_argument("--workers", type=int, default=2)
     ck.set_defaults(func=cmd_check)
+    bk = sub.add_parser("book", help="execute every notebook with papermill and build the book")
+    bk.set_defaults(func=cmd_book)
     b = sub.add_parser("bisect", help="our v_th of one configuration by bisection")
     b.add_argument("--rt", type=float, default=10.0)
     b.add_argument("--rp", type=float, default=6.0)
@@ -201,6 +203,13 @@ def cmd_bisect(args) -> int:
     res = rp.bisect_threshold((round(args.phi, 6), args.rt / 100, args.rp / 100), args.tier,
                               tol=args.tol, root=args.root)
     print(io.dumps(res))
+    return 0
+
+
+def cmd_book(args) -> int:
+    from . import book
+    html = book.run_all()
+    print(f"porosph book: built {html / 'index.html'}")
     return 0
 
 

@@ -137,3 +137,15 @@ def test_hooke_pure_shear_rate():
 def test_check_filling_factor_message():
     with pytest.raises(ValueError, match=r"phi=0\.6.*\(0\.12, 0\.58\)"):
         M.check_filling_factor(0.6)
+
+
+def test_strengths_figure_draws_the_three_strengths():
+    import matplotlib
+    matplotlib.use("Agg")
+    from porosph.plotting import strengths_figure
+    fig = strengths_figure()
+    ax = fig.axes[0]
+    assert len(ax.lines) == 3 and len(ax.collections) == 2
+    x, y = ax.lines[1].get_data()  # Sigma
+    i = np.argmin(abs(x - 0.35))
+    assert y[i] == pytest.approx(M.compressive_strength(x[i]))

@@ -1,0 +1,10 @@
+title: "porosph: growth and fragmentation of cm-sized dust aggregates"
+author: porosph developers
+copyright: "2026"
+only_build_toc_files: true
+execute:
+  execute_notebooks: "off"   # papermill already executed them (porosph book)
+sphinx:
+  config:
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_show_copyright: false
