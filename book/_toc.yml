@@ -2,3 +2,4 @@ format: jb-book
 root: intro
 chapters:
   - file: chapters/material_model
+  - file: chapters/projectile_size

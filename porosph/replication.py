@@ -377,7 +377,9 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) ->
             inside = pb.v_grow <= ob.v_th <= pb.v_frag
             delta = ob.v_th - pb.v_th
         conf_out.append(dict(phi=c[0], R_t_cm=c[1] * 100, R_p_cm=c[2] * 100,
-                             published=pb.describe(), published_v_th=pb.v_th,
+                             published=pb.describe(), published_v_grow=pb.v_grow,
+                             published_v_frag=pb.v_frag, ours_v_grow=ob.v_grow,
+                             ours_v_frag=ob.v_frag, published_v_th=pb.v_th,
                              published_err=pb.err, ours=ob.describe() if ours_by_conf[c]
                              else "", ours_v_th=ob.v_th, ours_err=ob.err,
                              ours_kind=ob.kind if ours_by_conf[c] else "none",
@@ -540,3 +542,19 @@ def ci_check(baseline: Path, root: Path, workers: int = 2, progress: bool = True
                 simulated=ag["simulated"], baseline_agree=base["agree"],
                 baseline_simulated=base["simulated"], changed=changed, failed=failed,
                 wall_s=time.perf_counter() - t0)
+
+
+def book_summary(res: dict, configs) -> dict:
+    """The numbers a book page shows: agreement counts and each configuration's brackets."""
+    s = res["summary"]
+    keep = ("tier", "physics_version", "distinct_simulated", "distinct_agree",
+            "configs_with_both", "configs_inside_bracket")
+    return dict({k: s[k] for k in keep},
+                configs=[{k: c[k] for k in ("phi", "R_t_cm", "R_p_cm", "published", "ours")}
+                         for c in configs])
+
+
+def book_stamp(res: dict, configs) -> None:
+    """Print the page's numbers as one JSON line (``book-stamp: {...}``) so that a test can
+    recompute them from the committed records and fail when book and records differ."""
+    print("book-stamp: " + json.dumps(book_summary(res, configs), sort_keys=True))

@@ -33,3 +33,29 @@ def test_committed_chapters_are_executed():
         assert all(c.get("execution_count") for c in code), f"{name} is not executed"
         assert any(c.get("metadata", {}).get("tags") == ["parameters"] for c in code) or \
             any("injected-parameters" in c.get("metadata", {}).get("tags", []) for c in code)
+
+
+def test_book_numbers_match_the_committed_records():
+    """Every chapter's printed book-stamp equals what compare() computes now from the
+    committed records: the book never shows numbers the records do not support."""
+    import json
+
+    import nbformat
+    from porosph import book
+    from porosph import replication as rp
+    stamps = 0
+    for name in book.chapters():
+        nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
+        for c in nb.cells:
+            for o in c.get("outputs", []):
+                for line in o.get("text", "").splitlines():
+                    if not line.startswith("book-stamp: "):
+                        continue
+                    shown = json.loads(line[len("book-stamp: "):])
+                    res = rp.compare(shown["tier"])
+                    keys = {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in shown["configs"]}
+                    conf = [c for c in res["configs"]
+                            if (c["phi"], c["R_t_cm"], c["R_p_cm"]) in keys]
+                    assert rp.book_summary(res, conf) == shown, name
+                    stamps += 1
+    assert stamps >= 1
