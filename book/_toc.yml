@@ -3,3 +3,4 @@ root: intro
 chapters:
   - file: chapters/material_model
   - file: chapters/projectile_size
+  - file: chapters/fidelity

@@ -133,6 +133,10 @@ def _add_pipeline(sub):
     b.add_argument("--tier", default="ci")
     b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
     b.add_argument("--root", type=Path, default=None)
+    b.add_argument("--lo", type=float, default=None,
+                   help="start bracket: a speed expected to grow (default: published)")
+    b.add_argument("--hi", type=float, default=None,
+                   help="start bracket: a speed expected to fragment (default: published)")
     b.set_defaults(func=cmd_bisect)
 
 
@@ -200,8 +204,13 @@ def cmd_bisect(args) -> int:
     from . import replication as rp
     from .material import check_filling_factor
     check_filling_factor(args.phi)
-    res = rp.bisect_threshold((round(args.phi, 6), args.rt / 100, args.rp / 100), args.tier,
-                              tol=args.tol, root=args.root)
+    conf = (round(args.phi, 6), args.rt / 100, args.rp / 100)
+    start = None
+    if args.lo is not None or args.hi is not None:
+        pub = rp.published_brackets().get(conf) or rp.Bracket(None, None)
+        start = rp.Bracket(args.lo if args.lo is not None else pub.v_grow,
+                           args.hi if args.hi is not None else pub.v_frag)
+    res = rp.bisect_threshold(conf, args.tier, tol=args.tol, root=args.root, bracket=start)
     print(io.dumps(res))
     return 0
 

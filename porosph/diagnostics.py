@@ -86,7 +86,8 @@ def energy_budget(P, rho_s: float = RHO_S) -> dict:
     w_st = float((m * P.u_stress).sum())
     w_av = float((m * P.u_av).sum())
     return dict(kinetic=ekin, kinetic_cm_motion=ecm, elastic=e_el, stress_work=w_st,
-                plastic=w_st - e_el, artificial_viscosity=w_av, total=ekin + w_st + w_av)
+                plastic=w_st - e_el, artificial_viscosity=w_av, total=ekin + w_st + w_av,
+                n_invalid_reference=int((P.rho_ref <= 0).sum()))
 
 
 def momentum(P):

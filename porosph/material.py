@@ -122,9 +122,11 @@ PLASTIC_TENSION = 2
 @nb.njit(cache=True)
 def _reference_for(rho, p, rho_s):
     # New elastic line through (rho, p) with slope K(phi'), phi' its own reference filling
-    # factor (paper: p = K(phi')(phi/phi' - 1)).  The fixed point phi' = phi/(1 + p/K(phi'))
-    # contracts by gamma |p|/K (< 10 % for SiO2 below phi2): four sweeps from K(phi) leave
-    # |K - K(phi')|/K below 1e-6, and the line passes through (rho, p) exactly.
+    # factor (paper: p = K(phi')(phi/phi' - 1)).  Four sweeps of the fixed point
+    # phi' = phi/(1 + p/K(phi')) from K(phi); the line passes through (rho, p) exactly.
+    # The sweeps contract by ~gamma |p|/K: fine in compression (Sigma/K < 2 % below
+    # phi = 0.55) and in tension for phi >~ 0.2, but they DIVERGE where 4|T|/K > 1
+    # (phi <~ 0.15): known defect of physics version 1, see eos_update.
     k = bulk_modulus_nb(rho / rho_s)
     rho_ref = rho / (1.0 + p / k)
     for _ in range(4):
@@ -155,7 +157,16 @@ def eos_update(rho, rho_ref, k_ref, rho_s):
     Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
     and the reference state moves (rho_ref up in compression, down in tension), so that
     unloading follows a new, stiffer (compression) elastic line.  For phi >= phi2 Sigma is
-    infinite: compression is elastic, no further compaction."""
+    infinite: compression is elastic, no further compaction.
+
+    Known defect (physics version 1, kept so that records stay comparable): in tension
+    below phi ~ 0.15 the fixed-point solve for the new reference (see _reference_for)
+    diverges and returns a meaningless rho_ref (e.g. phi' = 51 at phi = 0.10, negative at
+    0.09).  p itself stays clamped at T, so the dynamics stay bounded, but the next elastic
+    line is wrong: this touches the phi = 15 % runs and rarefied debris.  A bracketed root
+    solve has a solution phi' > phi in tension; in compression near phi2 (phi > ~0.57) no
+    phi' with p = K(phi')(phi/phi' - 1) = Sigma exists and K must be taken at phi (the group
+    code's choice, with K >= 2 kPa).  Fixing it needs a physics-version bump."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
     sigma = compressive_strength_nb(phi)
@@ -257,7 +268,12 @@ def elastic_energy_density(rho, rho_ref, k_ref, s, mu):
     Volumetric: integral of p d(rho)/rho^2 along the current elastic line from rho_ref,
     = K (ln(rho/rho_ref)/rho_ref + 1/rho - 1/rho_ref); deviatoric: S:S / (4 mu rho)."""
     rho = np.asarray(rho, float)
-    vol = k_ref * (np.log(rho / rho_ref) / rho_ref + 1.0 / rho - 1.0 / rho_ref)
+    # Known defect of physics v1 (see eos_update): a particle rarefied below phi ~ 0.1 at
+    # the tensile strength, where |T| > K, gets rho_ref <= 0; its elastic line is then
+    # meaningless and it is counted with zero volumetric energy.
+    ok = rho_ref > 0
+    safe = np.where(ok, rho_ref, 1.0)
+    vol = np.where(ok, k_ref * (np.log(rho / safe) / safe + 1.0 / rho - 1.0 / safe), 0.0)
     ss = (s[:, 0] ** 2 + s[:, 1] ** 2 + s[:, 2] ** 2
           + 2.0 * (s[:, 3] ** 2 + s[:, 4] ** 2 + s[:, 5] ** 2))
     dev = ss / (4.0 * mu * rho)

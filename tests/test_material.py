@@ -149,3 +149,22 @@ def test_strengths_figure_draws_the_three_strengths():
     x, y = ax.lines[1].get_data()  # Sigma
     i = np.argmin(abs(x - 0.35))
     assert y[i] == pytest.approx(M.compressive_strength(x[i]))
+
+
+def test_known_defect_reference_solve_in_tension_at_low_phi():
+    """Documents physics v1's defect (see material.eos_update): in tension below phi ~ 0.15
+    the reference-state fixed point diverges.  The solve is exact where it converges
+    (phi = 0.3) and garbage at phi = 0.09 and 0.10; the energy diagnostic stays finite.
+    When the defect is fixed (bracketed root / K floor), turn the garbage checks around."""
+    rs = M.RHO_S
+    good = M.eos_update(0.28 * rs, 0.3 * rs, M.bulk_modulus(0.3), rs)
+    assert good[3] == M.PLASTIC_TENSION
+    # 4 sweeps contracting by ~4|T|/K = 0.13 each: K(phi') to ~2e-5
+    assert good[2] == pytest.approx(M.bulk_modulus(good[1] / rs), rel=1e-4)
+    for phi in (0.09, 0.10):
+        p, rr, kk, reg = M.eos_update(phi * rs, 0.3 * rs, M.bulk_modulus(0.3), rs)
+        assert reg == M.PLASTIC_TENSION and p == pytest.approx(M.tensile_strength(phi))
+        assert not (phi < rr / rs < 0.2)  # the defect: no sensible phi' > phi
+        e = M.elastic_energy_density(np.array([phi * rs]), np.array([rr]), np.array([kk]),
+                                     np.zeros((1, 6)), np.array([kk / 2]))
+        assert np.all(np.isfinite(e))
