@@ -136,8 +136,8 @@ class Integrator:
         self.pairs = pairs
         self.nlist = VerletList(SUPPORT * self.h, self.settings.skin, half=pairs == "half")
         n = particles.n
-        self._nchunk = max(1, nb.get_num_threads())
-        self._buf = np.zeros((self._nchunk, n, equations.BUF_WIDTH)) if pairs == "half" else None
+        self._nchunk = 0  # per-thread accumulation buffers: sized in _evaluate
+        self._buf = None
         self._bounds = None
         self.acc = np.zeros((n, 3))
         self.drho = np.zeros(n)

@@ -256,9 +256,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
     jobs = [(s, tier, root, threads, max_wall_s) for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
-        if not jobs:
-            pass
-        elif scheduler:
+        if jobs and scheduler:
             from dask.distributed import Client, LocalCluster, as_completed
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                    processes=True) if scheduler == "local" else None
@@ -268,11 +266,11 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
                     bar.update()
             if cluster:
                 cluster.close()
-        elif workers == 1:
+        elif jobs and workers == 1:
             for j in jobs:
                 _run_job(j)
                 bar.update()
-        else:
+        elif jobs:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
             ctx = mp.get_context("spawn")  # numba/OpenMP state is not fork-safe
@@ -299,8 +297,8 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
 
     def outcome(v):
         sc = Scenario(phi, R_t, R_p, round(v, 4))
-        recs = load_records(tier, root)
-        rec = recs.get(sc) or run_scenario(sc, tier, root, threads)
+        path = record_path(sc, tier, root)
+        rec = io.read_json(path) if path.exists() else run_scenario(sc, tier, root, threads)
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))
@@ -353,8 +351,6 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) ->
         rec = recs.get(sc)
         ok = rec is not None and rec.get("status") == "ok"
         g = bool(rec["growth"]) if ok else None
-        if ok:
-            ours_by_conf[sc.config].add((sc.v, g))
         row_out.append(dict(table=r["table"], name=r["name"], phi=sc.phi, R_t_cm=sc.R_t * 100,
                             R_p_cm=sc.R_p * 100, v_ms=sc.v, published=r["growth"],
                             ours=g, agree=None if g is None else g == r["growth"],
@@ -365,7 +361,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) ->
                             phi_largest=rec.get("phi_largest") if ok else None,
                             wall_s=rec.get("wall_s") if rec else None,
                             status=rec.get("status") if rec else "missing"))
-    for r in recs:  # bisection/extra runs of a configuration also count for our bracket
+    for r in recs:  # table rows and extra (bisection) runs of a configuration: our bracket
         if recs[r].get("status") == "ok" and r.lattice == "cubic" and r.anchor == "corner":
             ours_by_conf[r.config].add((r.v, bool(recs[r]["growth"])))
     conf_out = []
