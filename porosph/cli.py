@@ -27,6 +27,9 @@ def _add_run(sub):
                    help="time between fragment checks [s] (default 0.01)")
     p.add_argument("--no-stop", action="store_true",
                    help="run to --t-end even after fragmentation (m1 < m_t)")
+    p.add_argument("--early-stop", action="store_true",
+                   help="stop a growth run once decided (quiet and no crack opening; see "
+                        "porosph.simulation.DecisionRule)")
     p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
                    help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
     p.add_argument("--out", type=Path, default=None, help="directory for record and snapshots")
@@ -77,7 +80,8 @@ def cmd_run(args) -> int:
         rec = run_collision(scene, settings, t_end=args.t_end,
                             check_interval=args.check_interval,
                             stop_on_fragmentation=not args.no_stop, snapshot_path=snap,
-                            snapshot_interval=args.snapshot_interval, progress=not args.quiet)
+                            snapshot_interval=args.snapshot_interval, progress=not args.quiet,
+                            early_stop=args.early_stop)
     if args.out is not None:
         io.write_json_atomic(args.out / (record_stem(scene.params) + ".json"), rec)
     print(io.dumps(rec))
@@ -104,6 +108,8 @@ def _add_pipeline(sub):
     p.add_argument("--max-wall", type=float, default=None, help="per-run wall limit [s]")
     p.add_argument("--root", type=Path, default=None, help="results root (data/results)")
     p.add_argument("--rerun-failed", action="store_true")
+    p.add_argument("--full-length", action="store_true",
+                   help="run growth to 1 s instead of stopping once decided (validation)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     p.set_defaults(func=cmd_sweep)
     c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
@@ -185,7 +191,7 @@ def cmd_sweep(args) -> int:
         return 0
     recs = rp.sweep(scen, tier, root=args.root, workers=args.workers, threads=args.threads,
                     scheduler=args.scheduler, max_wall_s=args.max_wall,
-                    rerun_failed=args.rerun_failed)
+                    rerun_failed=args.rerun_failed, early_stop=not args.full_length)
     bad = [s.name for s, r in recs.items() if r.get("status") != "ok"]
     print(f"porosph sweep: {len(recs)}/{len(scen)} records at tier {tier}"
           + (f"; not ok: {', '.join(bad)}" if bad else ""))

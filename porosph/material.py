@@ -119,20 +119,21 @@ PLASTIC_COMPRESSION = 1
 PLASTIC_TENSION = 2
 
 
+#: Floor of the bulk modulus of a moved elastic line [Pa] (group code, Geretshauser et al.).
+#: Keeps 1 + T/K > 0 (|T| < 1 kPa where K(phi) < 2 kPa), so every reference is positive.
+K_MIN = 2.0e3
+
+
 @nb.njit(cache=True)
 def _reference_for(rho, p, rho_s):
-    # New elastic line through (rho, p) with slope K(phi'), phi' its own reference filling
-    # factor (paper: p = K(phi')(phi/phi' - 1)).  Four sweeps of the fixed point
-    # phi' = phi/(1 + p/K(phi')) from K(phi); the line passes through (rho, p) exactly.
-    # The sweeps contract by ~gamma |p|/K: fine in compression (Sigma/K < 2 % below
-    # phi = 0.55) and in tension for phi >~ 0.2, but they DIVERGE where 4|T|/K > 1
-    # (phi <~ 0.15): known defect of physics version 1, see eos_update.
-    k = bulk_modulus_nb(rho / rho_s)
-    rho_ref = rho / (1.0 + p / k)
-    for _ in range(4):
-        k = bulk_modulus_nb(rho_ref / rho_s)
-        rho_ref = rho / (1.0 + p / k)
-    return rho_ref, k
+    # New elastic line through the yield point (rho, p): its modulus is K taken at the yield
+    # density, K = max(K(phi), K_MIN), and its zero-stress density rho' = rho / (1 + p/K),
+    # so that p = K (rho/rho' - 1) holds exactly at (rho, p).  This is the group code's rule
+    # (notes/physics.md).  The paper's implicit form p = K(phi')(phi/phi' - 1) has no
+    # solution near phi2 and its fixed-point solve diverged in tension below phi ~ 0.15
+    # (physics version 1); the two agree to O(|p|/K) (< 2 % for phi >~ 0.2).
+    k = max(bulk_modulus_nb(rho / rho_s), K_MIN)
+    return rho / (1.0 + p / k), k
 
 
 @nb.njit(cache=True)
@@ -157,16 +158,10 @@ def eos_update(rho, rho_ref, k_ref, rho_s):
     Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
     and the reference state moves (rho_ref up in compression, down in tension), so that
     unloading follows a new, stiffer (compression) elastic line.  For phi >= phi2 Sigma is
-    infinite: compression is elastic, no further compaction.
-
-    Known defect (physics version 1, kept so that records stay comparable): in tension
-    below phi ~ 0.15 the fixed-point solve for the new reference (see _reference_for)
-    diverges and returns a meaningless rho_ref (e.g. phi' = 51 at phi = 0.10, negative at
-    0.09).  p itself stays clamped at T, so the dynamics stay bounded, but the next elastic
-    line is wrong: this touches the phi = 15 % runs and rarefied debris.  A bracketed root
-    solve has a solution phi' > phi in tension; in compression near phi2 (phi > ~0.57) no
-    phi' with p = K(phi')(phi/phi' - 1) = Sigma exists and K must be taken at phi (the group
-    code's choice, with K >= 2 kPa).  Fixing it needs a physics-version bump."""
+    infinite: compression is elastic, no further compaction.  The new line's modulus is K at
+    the yield density (floored at K_MIN), see _reference_for (physics version 2; version 1
+    solved the paper's implicit form by a fixed point that diverged in tension below
+    phi ~ 0.15)."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
     sigma = compressive_strength_nb(phi)
@@ -268,9 +263,8 @@ def elastic_energy_density(rho, rho_ref, k_ref, s, mu):
     Volumetric: integral of p d(rho)/rho^2 along the current elastic line from rho_ref,
     = K (ln(rho/rho_ref)/rho_ref + 1/rho - 1/rho_ref); deviatoric: S:S / (4 mu rho)."""
     rho = np.asarray(rho, float)
-    # Known defect of physics v1 (see eos_update): a particle rarefied below phi ~ 0.1 at
-    # the tensile strength, where |T| > K, gets rho_ref <= 0; its elastic line is then
-    # meaningless and it is counted with zero volumetric energy.
+    # rho_ref > 0 always holds since physics v2 (K floor); records of v1 could hold
+    # rho_ref <= 0 for rarefied debris, counted with zero volumetric energy.
     ok = rho_ref > 0
     safe = np.where(ok, rho_ref, 1.0)
     vol = np.where(ok, k_ref * (np.log(rho / safe) / safe + 1.0 / rho - 1.0 / safe), 0.0)

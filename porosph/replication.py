@@ -22,7 +22,7 @@ import numpy as np
 from . import io
 
 #: Bumped whenever a change can alter simulation outcomes (physics or numerics).
-PHYSICS_VERSION = 1
+PHYSICS_VERSION = 2
 
 PAPER_SPACING_MM = 2.6
 #: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm.
@@ -200,8 +200,12 @@ def load_records(tier: str, root: Path | None = None) -> dict:
 
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
-                 max_wall_s: float | None = None, t_end: float = 1.0) -> dict:
-    """Simulate one scenario at a tier and write its record atomically (also on failure)."""
+                 max_wall_s: float | None = None, t_end: float = 1.0,
+                 early_stop: bool = True) -> dict:
+    """Simulate one scenario at a tier and write its record atomically (also on failure).
+
+    ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
+    every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation)."""
     import numba
 
     from .scenes import collision
@@ -215,9 +219,10 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
         scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
                           anchor=sc.anchor, rotate_target=sc.rotate_target,
                           rotate_projectile=sc.rotate_projectile)
-        rec = run_collision(scene, t_end=t_end, progress=False, max_wall_s=max_wall_s)
-        rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented") else \
-            rec["stop_reason"]
+        rec = run_collision(scene, t_end=t_end, progress=False, max_wall_s=max_wall_s,
+                            early_stop=early_stop)
+        rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
+            else rec["stop_reason"]
     except Exception as e:  # recorded, and the sweep goes on
         rec = dict(status="failed", error=f"{type(e).__name__}: {e}",
                    traceback=traceback.format_exc(), wall_s=time.perf_counter() - t0,
@@ -228,14 +233,15 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
 
 
 def _run_job(args):
-    sc, tier, root, threads, max_wall_s = args
-    rec = run_scenario(sc, tier, root, threads, max_wall_s)
+    sc, tier, root, threads, max_wall_s, early_stop = args
+    rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop)
     return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
 
 
 def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
           threads: int | None = None, scheduler: str | None = None,
-          max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False):
+          max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
+          early_stop: bool = True):
     """Run every scenario without a finished record at ``tier``; returns the records.
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
@@ -253,7 +259,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:
         workers = max(1, ncores // threads)
-    jobs = [(s, tier, root, threads, max_wall_s) for s in todo]
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop) for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
         if jobs and scheduler:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -37,6 +38,36 @@ def record_stem(params: dict) -> str:
     return "_".join([s, f"d{params['spacing'] * 1000:g}mm"] + extra)
 
 
+@dataclass(frozen=True)
+class DecisionRule:
+    """When a run that has not fragmented is decided as growth (early termination).
+
+    Growth is decided once, at every check during the last ``hold`` seconds, (1) the kinetic
+    energy left in the centre-of-mass frame is below ``kinetic_fraction`` x E_init (no
+    energy left to break anything) and (2) the largest body is heavier than the target even
+    when bodies are linked only by nearest/face-diagonal neighbours (linking length
+    ``tight_link`` x lattice spacing instead of the kernel support 2h = 2.4 spacings): no
+    crack is opening through it.  Condition (2) exists because a run at 5.2 mm sat merged
+    with E_kin ~ 1e-4 E_init from 0.18 s and then lost a quarter of the target at 0.27 s
+    through a slowly opening crack (data/results/x2/p1/10cm-6cm-35pc-12ms_d5.2mm.json).
+    Validated against full 1 s runs (see the performance chapter)."""
+
+    kinetic_fraction: float = 1e-3
+    tight_link: float = 1.5
+    hold: float = 0.05
+
+    def __post_init__(self):
+        for name, lo, hi in (("kinetic_fraction", 0.0, 1.0), ("tight_link", 0.5, 2.4),
+                             ("hold", 0.0, 1.0)):
+            v = getattr(self, name)
+            if not (lo < v <= hi):
+                raise ValueError(f"{name}={v!r} is outside ({lo}, {hi}]")
+
+    def quiet(self, e_kin_cm: float, e_init: float, m1_tight: float, m_t: float) -> bool:
+        """Both conditions at one check."""
+        return e_kin_cm < self.kinetic_fraction * e_init and m1_tight > m_t * (1.0 + 1e-9)
+
+
 def dry_record(scene: CollisionScene, settings: NumericalSettings) -> dict:
     """The record of a scene before any simulation (``--dry-run``)."""
     return dict(name=scenario_name(scene.params), params=scene.params,
@@ -50,12 +81,15 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                   t_end: float = 1.0, check_interval: float = 0.01,
                   stop_on_fragmentation: bool = True, snapshot_path=None,
                   snapshot_interval: float | None = None, progress: bool = True,
-                  max_wall_s: float | None = None, link_factor: float = 1.0) -> dict:
+                  max_wall_s: float | None = None, link_factor: float = 1.0,
+                  early_stop: bool = False, rule: DecisionRule | None = None) -> dict:
     """Simulate a collision and return its result record (a JSON-able dict).
 
     Stops at ``t_end`` or, with ``stop_on_fragmentation``, as soon as the largest fragment
     is lighter than the initial target (the paper's rule: m1 < m_t).  Fragments are
-    friends-of-friends groups with linking length ``link_factor`` x kernel support 2h."""
+    friends-of-friends groups with linking length ``link_factor`` x kernel support 2h.
+    The growth decision of ``rule`` (:class:`DecisionRule`) is always evaluated and
+    recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there."""
     from tqdm.auto import tqdm
 
     settings = settings or NumericalSettings()
@@ -63,16 +97,20 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         raise ValueError(f"t_end={t_end} must be > 0 (seconds)")
     if not check_interval > 0:
         raise ValueError(f"check_interval={check_interval} must be > 0 (seconds)")
+    rule = rule or DecisionRule()
     rec = dry_record(scene, settings)
     wall0 = time.perf_counter()
     integ = Integrator(scene.particles, scene.spacing, settings)
     link = link_factor * SUPPORT * integ.h
+    tight = rule.tight_link * scene.spacing
     e0 = dg.energy_budget(integ.P)["total"]
     lin0, ang0 = dg.momentum(integ.P)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
-    history = {k: [] for k in ("t", "m1", "m2", "E_kin_cm", "E_elastic", "E_plastic", "E_av",
-                               "dt")}
+    history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_elastic",
+                               "E_plastic", "E_av", "dt")}
+    decided = dict(t=None, m1=None, wall_s=None)
+    quiet_since = None
     writer = SnapshotWriter(snapshot_path) if snapshot_path else None
     next_snap = math.inf
     if writer:
@@ -91,6 +129,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history["t"].append(integ.t)
         history["m1"].append(float(masses[0]))
         history["m2"].append(float(masses[1]) if len(masses) > 1 else 0.0)
+        tight_masses, _ = dg.fragment_masses(dg.fragments(P.x, tight), P.m)
+        history["m1_tight"].append(float(tight_masses[0]))
         history["E_kin_cm"].append(eb["kinetic"] - eb["kinetic_cm_motion"])
         history["E_elastic"].append(eb["elastic"])
         history["E_plastic"].append(eb["plastic"])
@@ -123,6 +163,18 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                 if stop_on_fragmentation and masses[0] < m_t * (1.0 - 1e-9):
                     stop_reason = "fragmented"
                     break
+                if rule.quiet(history["E_kin_cm"][-1], scene.e_init,
+                              history["m1_tight"][-1], m_t):
+                    quiet_since = integ.t if quiet_since is None else quiet_since
+                else:
+                    quiet_since = None
+                if (decided["t"] is None and quiet_since is not None
+                        and integ.t - quiet_since >= rule.hold - 1e-9):
+                    decided.update(t=integ.t, m1=float(masses[0]),
+                                   wall_s=time.perf_counter() - wall0)
+                    if early_stop:
+                        stop_reason = "decided"
+                        break
             if max_wall_s is not None and time.perf_counter() - wall0 > max_wall_s:
                 stop_reason = "wall_limit"
                 break
@@ -154,5 +206,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         energy=dict(eb, E_init=scene.e_init,
                     kinetic_cm_frame=eb.get("kinetic", math.nan)
                     - eb.get("kinetic_cm_motion", math.nan)),
-        history=history, snapshot=str(snapshot_path) if snapshot_path else None)
+        history=history, snapshot=str(snapshot_path) if snapshot_path else None,
+        early_stop=bool(early_stop), decision_rule=asdict(rule), t_decided=decided["t"],
+        m1_decided=decided["m1"], wall_s_decided=decided["wall_s"])
     return rec

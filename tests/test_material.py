@@ -55,7 +55,7 @@ def test_confined_compression_follows_sigma_then_stiffer_unloading():
     assert np.all(reg[n:] == M.ELASTIC)
     k_new = kk[n - 1]
     assert k_new > 2.0 * k0
-    np.testing.assert_allclose(k_new, M.bulk_modulus(rr[n - 1] / rs), rtol=1e-6)  # K(phi')
+    np.testing.assert_allclose(k_new, M.bulk_modulus(up[-1] / rs), rtol=1e-12)  # K(phi_yield)
     np.testing.assert_allclose(pu, k_new * (down / rr[n - 1] - 1.0), rtol=1e-9, atol=1e-9)
     # the new line passes through the last yield point
     assert k_new * (up[-1] / rr[n - 1] - 1.0) == pytest.approx(p[n - 1], rel=1e-12)
@@ -151,20 +151,39 @@ def test_strengths_figure_draws_the_three_strengths():
     assert y[i] == pytest.approx(M.compressive_strength(x[i]))
 
 
-def test_known_defect_reference_solve_in_tension_at_low_phi():
-    """Documents physics v1's defect (see material.eos_update): in tension below phi ~ 0.15
-    the reference-state fixed point diverges.  The solve is exact where it converges
-    (phi = 0.3) and garbage at phi = 0.09 and 0.10; the energy diagnostic stays finite.
-    When the defect is fixed (bracketed root / K floor), turn the garbage checks around."""
+def test_reference_line_through_yield_point_everywhere():
+    """Physics v2 (group-code rule): after yielding, the new elastic line passes exactly
+    through the yield point with K = max(K(phi), K_MIN), and its zero-stress filling
+    factor lies on the right side: phi' > phi in tension, phi' < phi in compression, at
+    every phi of the model's range (v1's fixed point diverged below phi ~ 0.15 in tension)."""
     rs = M.RHO_S
-    good = M.eos_update(0.28 * rs, 0.3 * rs, M.bulk_modulus(0.3), rs)
-    assert good[3] == M.PLASTIC_TENSION
-    # 4 sweeps contracting by ~4|T|/K = 0.13 each: K(phi') to ~2e-5
-    assert good[2] == pytest.approx(M.bulk_modulus(good[1] / rs), rel=1e-4)
-    for phi in (0.09, 0.10):
-        p, rr, kk, reg = M.eos_update(phi * rs, 0.3 * rs, M.bulk_modulus(0.3), rs)
+    for phi in (0.09, 0.10, 0.125, 0.15, 0.3, 0.5):
+        p, rr, kk, reg = M.eos_update(phi * rs, 0.6 * rs, M.bulk_modulus(0.6), rs)
         assert reg == M.PLASTIC_TENSION and p == pytest.approx(M.tensile_strength(phi))
-        assert not (phi < rr / rs < 0.2)  # the defect: no sensible phi' > phi
+        assert kk == pytest.approx(max(M.bulk_modulus(phi), M.K_MIN))
+        assert kk * (phi * rs / rr - 1.0) == pytest.approx(p, rel=1e-12)
+        assert phi < rr / rs < 2.5 * phi
         e = M.elastic_energy_density(np.array([phi * rs]), np.array([rr]), np.array([kk]),
                                      np.zeros((1, 6)), np.array([kk / 2]))
-        assert np.all(np.isfinite(e))
+        assert np.isfinite(e).all() and e[0] > 0
+    # confined compaction from 0.13 up to just below phi2, where Sigma ~ K
+    path = np.linspace(0.13, 0.5799, 4000) * rs
+    p, rr, kk, reg = M.eos_path(path, path[0], M.bulk_modulus(0.13), rs)
+    pl = reg == M.PLASTIC_COMPRESSION
+    assert pl.sum() > 3500  # near phi2 Sigma rises faster than the elastic line
+    np.testing.assert_allclose(p[pl], M.compressive_strength(path[pl] / rs), rtol=1e-12)
+    np.testing.assert_allclose(kk[pl] * (path[pl] / rr[pl] - 1.0), p[pl], rtol=1e-9)
+    assert np.all((rr[pl] > 0) & (rr[pl] < path[pl]))
+
+
+def test_reference_rule_matches_paper_implicit_form_where_it_exists():
+    """Where the paper's p = K(phi')(phi/phi' - 1) has a well-conditioned solution (phi 0.3,
+    tension and compression), the group-code rule gives phi' within |p|/K of it."""
+    from scipy.optimize import brentq
+    rs = M.RHO_S
+    for phi, start, p_yield in ((0.3, 0.35, M.tensile_strength(0.3)),
+                                (0.3, 0.2, M.compressive_strength(0.3))):
+        p, rr, kk, reg = M.eos_update(phi * rs, start * rs, M.bulk_modulus(start), rs)
+        implicit = brentq(lambda q: M.bulk_modulus(q) * (phi / q - 1.0) - p_yield,
+                          0.5 * phi, 1.5 * phi)
+        assert rr / rs == pytest.approx(implicit, rel=2 * abs(p_yield) / kk)
