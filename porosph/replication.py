@@ -500,6 +500,51 @@ def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:
                 numba_threads=1)
 
 
+def expected_wall(rec: dict) -> float:
+    """Wall time of a run with early stop: a full-length record's wall up to its growth
+    decision when it has one (and did not fragment), else its measured wall."""
+    if rec.get("growth") and rec.get("wall_s_decided") is not None:
+        return float(rec["wall_s_decided"])
+    return float(rec.get("wall_s") or 0.0)
+
+
+def validate_early_stop(tier: str, root: Path | None = None, mass_tol: float = 0.01) -> dict:
+    """Check the growth decision (simulation.DecisionRule) against the full-length runs of a
+    tier: for every record run without early stop, the decision must not have been taken
+    in a run that later fragmented, and m1 at the decision must be within ``mass_tol`` of
+    m1 at the end.  Returns per-run rows and a summary (runs, decided, false decisions,
+    worst mass change, wall and simulated time saved)."""
+    rows = []
+    for sc, r in sorted(load_records(tier, root).items(), key=lambda t: t[0].name):
+        if r.get("status") != "ok" or r.get("early_stop", True) or "t_decided" not in r:
+            continue
+        dec = r["t_decided"] is not None
+        dm = abs(r["m1_decided"] - r["m1"]) / r["m1"] if dec else None
+        rows.append(dict(name=sc.name, phi=sc.phi, R_t_cm=sc.R_t * 100, R_p_cm=sc.R_p * 100,
+                         v=sc.v, growth=bool(r["growth"]), stop_reason=r["stop_reason"],
+                         t_stop=r["t_stop"], t_decided=r["t_decided"],
+                         changed=bool(dec and not r["growth"]),
+                         m1_rel_change=dm, wall_s=r["wall_s"],
+                         wall_s_decided=r["wall_s_decided"]))
+    dec = [x for x in rows if x["t_decided"] is not None]
+    grow = [x for x in rows if x["growth"]]
+    undecided_growth = [x["name"] for x in grow if x["t_decided"] is None]
+    wall_full = sum(x["wall_s"] for x in rows)
+    wall_es = sum(x["wall_s_decided"] if x["t_decided"] is not None and x["growth"]
+                  else x["wall_s"] for x in rows)
+    worst = max((x["m1_rel_change"] for x in dec), default=None)
+    summary = dict(tier=tier_name(tier), runs=len(rows), growth_runs=len(grow),
+                   decided=len(dec), false_decisions=sum(x["changed"] for x in rows),
+                   undecided_growth=undecided_growth, worst_m1_rel_change=worst,
+                   mass_tol=mass_tol,
+                   passed=bool(rows) and not any(x["changed"] for x in rows)
+                   and (worst is None or worst <= mass_tol),
+                   wall_s_full=wall_full, wall_s_early_stop=wall_es,
+                   median_t_decided=float(np.median([x["t_decided"] for x in dec]))
+                   if dec else None)
+    return dict(summary=summary, rows=rows)
+
+
 def budgeted_subset(tier: str, budget_s: float, workers: int = 2,
                     root: Path | None = None) -> list[Scenario]:
     """Bracketing pairs of as many configurations as fit in ``budget_s`` of wall time on
@@ -512,7 +557,7 @@ def budgeted_subset(tier: str, budget_s: float, workers: int = 2,
     cost = {}
     for c, ss in by.items():
         if all(s in recs and recs[s].get("status") == "ok" for s in ss):
-            cost[c] = sum(recs[s]["wall_s"] for s in ss)
+            cost[c] = sum(expected_wall(recs[s]) for s in ss)
     chosen, total = [], 0.0
     for c in sorted(cost, key=cost.get):
         if (total + cost[c]) / workers > budget_s:

@@ -19,6 +19,7 @@ def test_reference_pair_fragments_at_25_m_s():
     assert rec["momentum_drift"] < 1e-12
     assert rec["energy_error"] < 2e-3
     assert rec["n_fragments"] > 2
+    assert rec["t_decided"] is None
 
 
 @pytest.mark.slow
@@ -35,3 +36,27 @@ def test_reference_pair_grows_at_5_m_s():
     split = e["kinetic_cm_frame"] + e["elastic"] + e["plastic"] + e["artificial_viscosity"]
     assert split == pytest.approx(rec["E_init"], rel=2e-3)
     assert np.all(np.diff(rec["history"]["t"]) > 0)
+    # the growth decision was taken on the way and agrees with the end state
+    assert rec["t_decided"] is not None and rec["t_decided"] < 0.3
+    assert rec["m1_decided"] == pytest.approx(rec["m1"], rel=0.01)
+    # and is never taken in a run that fragments (the 25 m/s run above never decides)
+
+
+@pytest.mark.slow
+def test_early_stop_gives_the_full_run_outcome_sooner():
+    full = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False)
+    short = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False,
+                          early_stop=True)
+    assert short["stop_reason"] == "decided" and short["t_stop"] < full["t_stop"]
+    assert short["growth"] is full["growth"] is True
+    assert short["m1"] == pytest.approx(full["m1"], rel=0.01)
+    assert short["t_stop"] == pytest.approx(full["t_decided"])
+
+
+def test_decision_rule_validates_its_parameters():
+    from porosph.simulation import DecisionRule
+    with pytest.raises(ValueError, match="tight_link"):
+        DecisionRule(tight_link=3.0)
+    r = DecisionRule()
+    assert r.quiet(1e-4, 1.0, 2.0, 1.0) and not r.quiet(1e-2, 1.0, 2.0, 1.0)
+    assert not r.quiet(1e-4, 1.0, 1.0, 1.0)  # a crack at the tight link: not decided

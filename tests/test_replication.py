@@ -150,3 +150,26 @@ def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
     got = rp.budgeted_subset("ci", 50.0, workers=2, root=tmp_path)
     assert {s.config for s in got} == {cheap} and len(got) == 2
     assert len(rp.budgeted_subset("ci", 1000.0, workers=2, root=tmp_path)) == 4
+
+
+def _fake_record(root, sc, growth, t_decided, m1, m1_decided, early_stop=False):
+    from porosph import io
+    rec = dict(status="ok", growth=growth, early_stop=early_stop, t_decided=t_decided,
+               m1=m1, m1_decided=m1_decided, wall_s=100.0, stop_reason="t_end",
+               t_stop=1.0, wall_s_decided=10.0 if t_decided else None,
+               scenario=rp.asdict(sc))
+    io.write_json_atomic(rp.record_path(sc, "ci", root), rec)
+
+
+def test_early_stop_validation_flags_a_false_decision(tmp_path):
+    a, b, c = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (5.0, 11.0, 30.0))
+    _fake_record(tmp_path, a, True, 0.1, 3.5, 3.49)
+    _fake_record(tmp_path, c, False, None, 2.0, None)
+    v = rp.validate_early_stop("ci", tmp_path)
+    assert v["summary"]["passed"] and v["summary"]["decided"] == 1
+    assert v["summary"]["wall_s_early_stop"] == pytest.approx(110.0)
+    _fake_record(tmp_path, b, False, 0.2, 2.0, 3.5)  # decided growth, then fragmented
+    v = rp.validate_early_stop("ci", tmp_path)
+    assert not v["summary"]["passed"] and v["summary"]["false_decisions"] == 1
+    _fake_record(tmp_path, b, True, 0.2, 3.5, 3.3)  # decided, but m1 moved by 6 %
+    assert not rp.validate_early_stop("ci", tmp_path)["summary"]["passed"]
