@@ -3,4 +3,10 @@ root: intro
 chapters:
   - file: chapters/material_model
   - file: chapters/projectile_size
+  - file: chapters/target_size
+  - file: chapters/constant_ratio
+  - file: chapters/porosity
+  - file: chapters/fragment_porosity
+  - file: chapters/numerical_tests
   - file: chapters/fidelity
+  - file: chapters/performance

@@ -114,3 +114,26 @@ def analyse(P, m_t: float, m_p: float, e_init: float, link: float,
     out.update(classify(m1, m2, m_t, m_p))
     out["phi_histograms"] = filling_factor_histograms(ranked, P.m, P.rho, rho_s=rho_s)
     return out, ranked
+
+
+def sphere_mass(radius, phi, rho_s: float = RHO_S):
+    """Mass of a homogeneous sphere of filling factor phi [kg]."""
+    return 4.0 / 3.0 * np.pi * np.asarray(radius) ** 3 * phi * rho_s
+
+
+def e_diss_max(m_t, m_p, v):
+    """Energy available for dissipation = kinetic energy in the centre-of-mass frame,
+    1/2 m_t m_p v^2 / (m_t + m_p) (paper eq. Ediss; perfect sticking dissipates all of it)."""
+    return 0.5 * m_t * m_p * np.asarray(v) ** 2 / (m_t + m_p)
+
+
+def q_proxy(m_t, m_p, v):
+    """Catastrophic-disruption proxy Q = 1/2 mu v^2 / (m_p + m_t), mu the reduced mass
+    (paper eq. Qproxy, after Stewart & Leinhardt) [J/kg]."""
+    mu = m_t * m_p / (m_t + m_p)
+    return 0.5 * mu * np.asarray(v) ** 2 / (m_t + m_p)
+
+
+def combined_radius(R_t, R_p):
+    """R_c = (R_t^3 + R_p^3)^(1/3) (paper, after Stewart & Leinhardt)."""
+    return (np.asarray(R_t) ** 3 + np.asarray(R_p) ** 3) ** (1.0 / 3.0)

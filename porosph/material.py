@@ -119,21 +119,61 @@ PLASTIC_COMPRESSION = 1
 PLASTIC_TENSION = 2
 
 
-#: Floor of the bulk modulus of a moved elastic line [Pa] (group code, Geretshauser et al.).
-#: Keeps 1 + T/K > 0 (|T| < 1 kPa where K(phi) < 2 kPa), so every reference is positive.
+#: Floor of the bulk modulus of an elastic line [Pa] (group code, Geretshauser et al.); it
+#: acts only below phi ~ 0.123, i.e. on rarefied material, never on an initial state.
 K_MIN = 2.0e3
 
 
 @nb.njit(cache=True)
-def _reference_for(rho, p, rho_s):
-    # New elastic line through the yield point (rho, p): its modulus is K taken at the yield
-    # density, K = max(K(phi), K_MIN), and its zero-stress density rho' = rho / (1 + p/K),
-    # so that p = K (rho/rho' - 1) holds exactly at (rho, p).  This is the group code's rule
-    # (notes/physics.md).  The paper's implicit form p = K(phi')(phi/phi' - 1) has no
-    # solution near phi2 and its fixed-point solve diverged in tension below phi ~ 0.15
-    # (physics version 1); the two agree to O(|p|/K) (< 2 % for phi >~ 0.2).
-    k = max(bulk_modulus_nb(rho / rho_s), K_MIN)
-    return rho / (1.0 + p / k), k
+def line_modulus_nb(phi_ref):
+    """Modulus of the elastic line with zero-stress filling factor phi': max(K(phi'), K_MIN)."""
+    return max(bulk_modulus_nb(phi_ref), K_MIN)
+
+
+@nb.njit(cache=True)
+def _line_residual(q, phi, p):
+    # paper: p = K(phi') (phi/phi' - 1), as a function of the unknown phi' = q
+    return line_modulus_nb(q) * (phi / q - 1.0) - p
+
+
+@nb.njit(cache=True)
+def _reference_for(rho, p, rho_ref_old, rho_s):
+    # New elastic line through the yield point (rho, p) in the paper's implicit form
+    # p = K(phi')(phi/phi' - 1).  The root lies between the current phi and the old phi'
+    # (residual -p at phi' = phi; trial - p, of the other sign, at the old phi'), so it is
+    # bracketed: phi' moves up in compression and down in tension, as the paper says.
+    # Illinois regula falsi to 1e-13 relative.  (Physics v1 iterated a fixed point that
+    # diverged in tension below phi ~ 0.15.)
+    phi = rho / rho_s
+    a = phi
+    b = rho_ref_old / rho_s
+    fa = _line_residual(a, phi, p)
+    fb = _line_residual(b, phi, p)
+    if fa == 0.0:
+        return rho, line_modulus_nb(phi)
+    if fa * fb > 0.0:
+        # not bracketed: only for a state whose modulus is not K(phi') (never produced by
+        # this module); take the line of modulus K(phi) through the point
+        k = line_modulus_nb(phi)
+        return rho / (1.0 + p / k), k
+    side = 0
+    q = b
+    for _ in range(100):
+        q = (a * fb - b * fa) / (fb - fa)
+        fq = _line_residual(q, phi, p)
+        if fq * fb > 0.0:
+            b, fb = q, fq
+            if side == -1:
+                fa *= 0.5
+            side = -1
+        else:
+            a, fa = q, fq
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        if abs(b - a) <= 1e-13 * phi or fq == 0.0:
+            break
+    return q * rho_s, line_modulus_nb(q)
 
 
 @nb.njit(cache=True)
@@ -158,19 +198,18 @@ def eos_update(rho, rho_ref, k_ref, rho_s):
     Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
     and the reference state moves (rho_ref up in compression, down in tension), so that
     unloading follows a new, stiffer (compression) elastic line.  For phi >= phi2 Sigma is
-    infinite: compression is elastic, no further compaction.  The new line's modulus is K at
-    the yield density (floored at K_MIN), see _reference_for (physics version 2; version 1
-    solved the paper's implicit form by a fixed point that diverged in tension below
-    phi ~ 0.15)."""
+    infinite: compression is elastic, no further compaction.  The new line solves the paper's
+    p = K(phi')(phi/phi' - 1) by a bracketed root (see _reference_for; physics version 2 —
+    version 1's fixed point diverged in tension below phi ~ 0.15)."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
     sigma = compressive_strength_nb(phi)
     if p > sigma:
-        rr, kk = _reference_for(rho, sigma, rho_s)
+        rr, kk = _reference_for(rho, sigma, rho_ref, rho_s)
         return sigma, rr, kk, PLASTIC_COMPRESSION
     t = tensile_strength_nb(phi)
     if p < t:
-        rr, kk = _reference_for(rho, t, rho_s)
+        rr, kk = _reference_for(rho, t, rho_ref, rho_s)
         return t, rr, kk, PLASTIC_TENSION
     return p, rho_ref, k_ref, ELASTIC
 

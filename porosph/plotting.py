@@ -86,3 +86,122 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
     ax.set_ylabel("threshold velocity v_th [m/s]")
     ax.legend(fontsize=7, ncol=2)
     return fig
+
+
+def _axes(ax, figsize=(6, 4.2)):
+    import matplotlib.pyplot as plt
+    if ax is None:
+        fig, ax = plt.subplots(figsize=figsize)
+    return ax.figure, ax
+
+
+def energy_fraction_figure(pairs, x="R_p_cm", absolute=False, ax=None, xlabel=None):
+    """Energy dissipated near the threshold (paper figs. ediss_boundary_analytical,
+    ediss_tsize_boundary_analytical, abs_ediss_boundary): for each configuration our
+    fastest growth run (squares) and slowest fragmentation run (triangles), as a
+    percentage of E_diss,max (dotted 100 % line: perfect sticking) or in joules.
+    ``pairs``: list of replication.near_threshold() results."""
+    fig, ax = _axes(ax)
+    key = "E_diss" if absolute else "E_diss_percent"
+    for side, mk, lab in (("growth", "s", "growth (fastest)"),
+                          ("fragmentation", "^", "fragmentation (slowest)")):
+        pts = [p[side] for p in pairs if p[side] is not None]
+        if pts:
+            from .replication import record_row
+            rows = [record_row(r) for r in pts]
+            ax.plot([r[x] for r in rows], [r[key] for r in rows], mk, mfc="white",
+                    color="k" if side == "growth" else "tab:red", label=f"porosph {lab}")
+    if not absolute:
+        ax.axhline(100.0, color="k", ls=":", label="perfect sticking (100 %)")
+        ax.set_ylabel("E_diss / E_diss,max [%]")
+    else:
+        ax.set_ylabel("E_diss [J]")
+    ax.set_xlabel(xlabel or x)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def q_proxy_figure(configs, ax=None):
+    """Q_proxy = 1/2 mu v_th^2/(m_p + m_t) against R_c = (R_t^3 + R_p^3)^(1/3) for the
+    phi = 35 % configurations (paper fig. Qstar_Rc): published thresholds (filled) beside
+    ours (open); the error bar spans the bracket ends."""
+    from .diagnostics import combined_radius, q_proxy, sphere_mass
+    fig, ax = _axes(ax)
+    for who, mk, face in (("published", "s", "k"), ("ours", "o", "white")):
+        for c in configs:
+            lo, hi = c[f"{who}_v_grow"], c[f"{who}_v_frag"]
+            if lo is None or hi is None:
+                continue
+            mt = sphere_mass(c["R_t_cm"] / 100, c["phi"])
+            mp = sphere_mass(c["R_p_cm"] / 100, c["phi"])
+            q = q_proxy(mt, mp, np.array([lo, 0.5 * (lo + hi), hi]))
+            rc = float(combined_radius(c["R_t_cm"], c["R_p_cm"]))
+            ax.errorbar([rc + (0.1 if who == "ours" else 0.0)], [q[1]],
+                        yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt=mk, color="k", mfc=face,
+                        capsize=2)
+        ax.plot([], [], mk, color="k", mfc=face, label="paper" if who == "published"
+                else "porosph")
+    ax.set_xlabel("combined radius R_c [cm]")
+    ax.set_ylabel("Q_proxy [J/kg]")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def outcome_map_figure(rows, ax=None, offset=0.004):
+    """Outcomes in the (phi, v) plane (the paper's gain/loss/neutral sketch, fig. sketch,
+    redrawn from outcomes): gain (growth, circles), loss (fragmentation, crosses), neutral
+    (bouncing, squares); paper filled at phi, porosph open at phi + offset.
+    ``rows``: replication.compare()['rows']."""
+    fig, ax = _axes(ax)
+
+    def cls(growth, neutral):
+        return "neutral" if neutral else ("gain" if growth else "loss")
+    style = {"gain": ("o", "tab:green"), "loss": ("x", "tab:red"),
+             "neutral": ("s", "tab:blue")}
+    seen = set()
+    for r in rows:
+        for who, dx in (("paper", 0.0), ("porosph", offset)):
+            if who == "paper":
+                c = cls(r["published"], r["published_neutral"])
+            elif r["ours"] is None:
+                continue
+            else:
+                c = cls(r["ours"], bool(r["ours_neutral"]))
+            mk, col = style[c]
+            lab = f"{who}: {c}" if (who, c) not in seen else None
+            seen.add((who, c))
+            ax.plot([r["phi"] + dx], [r["v_ms"]], mk, color=col,
+                    mfc=col if who == "paper" else "white", ms=6 if who == "paper" else 8,
+                    label=lab)
+    ax.axvline(0.37, color="0.5", ls="--", lw=0.8)
+    ax.set_xlabel("filling factor φ")
+    ax.set_ylabel("collision velocity [m/s]")
+    ax.set_yscale("log")
+    ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def phi_histogram_figure(records, labels, title=None):
+    """Number (left) and mass (right) distributions of the fragments' filling factor
+    (paper figs. dens_dis_lowff, dens_0.35_high_vcoll, dens_dis_highff), one step line
+    per record."""
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
+    styles = ["-", ":", "--", "-.", (0, (5, 1)), (0, (1, 3))]
+    for k, (rec, lab) in enumerate(zip(records, labels)):
+        if rec is None:
+            continue
+        h = rec["phi_histograms"]
+        edges = np.asarray(h["bins"])
+        n = np.asarray(h["number"], float)
+        m = np.asarray(h["mass"], float)
+        for ax, y in ((a, n / max(n.sum(), 1)), (b, m / max(m.sum(), 1e-300))):
+            ax.stairs(y, edges, ls=styles[k % len(styles)], color="k", label=lab)
+    a.set_ylabel("fraction of fragments")
+    b.set_ylabel("fraction of mass")
+    for ax in (a, b):
+        ax.set_xlabel("fragment filling factor φ")
+        ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig

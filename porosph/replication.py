@@ -174,18 +174,21 @@ def published_brackets(rows=None) -> dict:
 
 
 # ------------------------------------------------------------------------- records ---
-def record_dir(tier: str, root: Path | None = None) -> Path:
-    return (root or RESULTS) / tier_name(tier) / f"p{PHYSICS_VERSION}"
+def record_dir(tier: str, root: Path | None = None, physics_version: int | None = None) -> Path:
+    """Records of a tier for one physics version (default: the code's)."""
+    return (root or RESULTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}"
 
 
 def record_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
     return record_dir(tier, root) / (sc.stem(tier_spacing(tier)) + ".json")
 
 
-def load_records(tier: str, root: Path | None = None) -> dict:
-    """Finished records of a tier by Scenario (failed runs included, flagged)."""
+def load_records(tier: str, root: Path | None = None,
+                 physics_version: int | None = None) -> dict:
+    """Finished records of a tier by Scenario (failed runs included, flagged); an older
+    ``physics_version`` reads the records kept from before a physics change."""
     out = {}
-    d = record_dir(tier, root)
+    d = record_dir(tier, root, physics_version)
     if not d.exists():
         return out
     for p in sorted(d.glob("*.json")):
@@ -341,14 +344,16 @@ def power_law_fit(x, y, yerr=None):
                 sigma_err=float(err[1]), n=int(len(x)))
 
 
-def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) -> dict:
+def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
+            physics_version: int | None = None) -> dict:
     """Per-row agreement, per-configuration thresholds and refitted power laws.
 
     Returns a dict with 'rows', 'configs', 'fits' and 'summary'; writes rows.csv,
     configs.csv and fits.csv under ``out_dir`` when given."""
     tier = tier_name(tier)
     rows = published_runs()
-    recs = load_records(tier, root)
+    physics_version = physics_version or PHYSICS_VERSION
+    recs = load_records(tier, root, physics_version)
     pub_b = published_brackets(rows)
     row_out = []
     ours_by_conf = defaultdict(set)
@@ -409,7 +414,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None) ->
     distinct = {(r["phi"], r["R_t_cm"], r["R_p_cm"], r["v_ms"]): r for r in simulated}
     both = [c for c in conf_out if c["inside_published_bracket"] is not None]
     summary = dict(tier=tier, spacing_mm=TIERS[tier] * PAPER_SPACING_MM,
-                   physics_version=PHYSICS_VERSION, rows=len(row_out),
+                   physics_version=physics_version, rows=len(row_out),
                    rows_simulated=len(simulated),
                    rows_agree=sum(r["agree"] for r in simulated),
                    distinct_simulated=len(distinct),
@@ -605,3 +610,30 @@ def book_stamp(res: dict, configs) -> None:
     """Print the page's numbers as one JSON line (``book-stamp: {...}``) so that a test can
     recompute them from the committed records and fail when book and records differ."""
     print("book-stamp: " + json.dumps(book_summary(res, configs), sort_keys=True))
+
+
+def near_threshold(recs: dict, config) -> dict:
+    """Our runs of a configuration closest to its threshold: the fastest growth run and the
+    slowest fragmentation run (cubic corner lattice; None where a side is missing)."""
+    runs = sorted(((s.v, r) for s, r in recs.items()
+                   if s.config == tuple(config) and s.lattice == "cubic"
+                   and s.anchor == "corner" and not s.rotate_target
+                   and not s.rotate_projectile and r.get("status") == "ok"),
+                  key=lambda t: t[0])
+    grow = [r for v, r in runs if r["growth"]]
+    frag = [r for v, r in runs if not r["growth"]]
+    return dict(growth=grow[-1] if grow else None, fragmentation=frag[0] if frag else None)
+
+
+def record_row(rec: dict) -> dict:
+    """The quantities a figure reads from one result record (flat dict)."""
+    sc = rec["scenario"]
+    from .diagnostics import e_diss_max
+    return dict(name=rec["name"], phi=sc["phi"], R_t_cm=sc["R_t"] * 100,
+                R_p_cm=sc["R_p"] * 100, v=sc["v"], growth=bool(rec["growth"]),
+                neutral=bool(rec.get("neutral")), m1_over_mt=rec["m1"] / rec["m_t"],
+                E_diss=rec["E_diss"], E_init=rec["E_init"],
+                E_diss_percent=100.0 * rec["E_diss"] / float(e_diss_max(rec["m_t"],
+                                                                       rec["m_p"], sc["v"])),
+                phi_largest=rec["phi_largest"], wall_s=rec["wall_s"],
+                t_stop=rec["t_stop"], stop_reason=rec["stop_reason"])

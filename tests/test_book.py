@@ -52,7 +52,7 @@ def test_book_numbers_match_the_committed_records():
                     if not line.startswith("book-stamp: "):
                         continue
                     shown = json.loads(line[len("book-stamp: "):])
-                    res = rp.compare(shown["tier"])
+                    res = rp.compare(shown["tier"], physics_version=shown["physics_version"])
                     keys = {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in shown["configs"]}
                     conf = [c for c in res["configs"]
                             if (c["phi"], c["R_t_cm"], c["R_p_cm"]) in keys]

@@ -55,7 +55,7 @@ def test_confined_compression_follows_sigma_then_stiffer_unloading():
     assert np.all(reg[n:] == M.ELASTIC)
     k_new = kk[n - 1]
     assert k_new > 2.0 * k0
-    np.testing.assert_allclose(k_new, M.bulk_modulus(up[-1] / rs), rtol=1e-12)  # K(phi_yield)
+    np.testing.assert_allclose(k_new, M.bulk_modulus(rr[n - 1] / rs), rtol=1e-12)  # K(phi')
     np.testing.assert_allclose(pu, k_new * (down / rr[n - 1] - 1.0), rtol=1e-9, atol=1e-9)
     # the new line passes through the last yield point
     assert k_new * (up[-1] / rr[n - 1] - 1.0) == pytest.approx(p[n - 1], rel=1e-12)
@@ -152,17 +152,18 @@ def test_strengths_figure_draws_the_three_strengths():
 
 
 def test_reference_line_through_yield_point_everywhere():
-    """Physics v2 (group-code rule): after yielding, the new elastic line passes exactly
-    through the yield point with K = max(K(phi), K_MIN), and its zero-stress filling
-    factor lies on the right side: phi' > phi in tension, phi' < phi in compression, at
-    every phi of the model's range (v1's fixed point diverged below phi ~ 0.15 in tension)."""
+    """Physics v2: after yielding, the new elastic line solves the paper's
+    p = K(phi')(phi/phi' - 1) at the yield point, with phi' between the current phi and the
+    old reference: it falls in tension and rises in compression (paper, after eq.
+    hydro_eos), at every phi (v1's fixed point diverged in tension below phi ~ 0.15)."""
     rs = M.RHO_S
-    for phi in (0.09, 0.10, 0.125, 0.15, 0.3, 0.5):
-        p, rr, kk, reg = M.eos_update(phi * rs, 0.6 * rs, M.bulk_modulus(0.6), rs)
+    for phi0, phi in ((0.15, 0.09), (0.15, 0.10), (0.15, 0.11), (0.3, 0.25), (0.55, 0.5)):
+        p, rr, kk, reg = M.eos_update(phi * rs, phi0 * rs, M.bulk_modulus(phi0), rs)
         assert reg == M.PLASTIC_TENSION and p == pytest.approx(M.tensile_strength(phi))
-        assert kk == pytest.approx(max(M.bulk_modulus(phi), M.K_MIN))
-        assert kk * (phi * rs / rr - 1.0) == pytest.approx(p, rel=1e-12)
-        assert phi < rr / rs < 2.5 * phi
+        q = rr / rs
+        assert phi < q < phi0  # phi' decreases in tension
+        assert kk == pytest.approx(max(M.bulk_modulus(q), M.K_MIN), rel=1e-12)
+        assert kk * (phi / q - 1.0) == pytest.approx(p, rel=1e-9)
         e = M.elastic_energy_density(np.array([phi * rs]), np.array([rr]), np.array([kk]),
                                      np.zeros((1, 6)), np.array([kk / 2]))
         assert np.isfinite(e).all() and e[0] > 0
@@ -172,18 +173,20 @@ def test_reference_line_through_yield_point_everywhere():
     pl = reg == M.PLASTIC_COMPRESSION
     assert pl.sum() > 3500  # near phi2 Sigma rises faster than the elastic line
     np.testing.assert_allclose(p[pl], M.compressive_strength(path[pl] / rs), rtol=1e-12)
-    np.testing.assert_allclose(kk[pl] * (path[pl] / rr[pl] - 1.0), p[pl], rtol=1e-9)
+    np.testing.assert_allclose(kk[pl] * (path[pl] / rr[pl] - 1.0), p[pl], rtol=1e-8)
+    np.testing.assert_allclose(kk, np.maximum(M.bulk_modulus(rr / rs), M.K_MIN), rtol=1e-12)
     assert np.all((rr[pl] > 0) & (rr[pl] < path[pl]))
+    assert np.all(np.diff(rr) >= 0)  # phi' only rises under compaction
 
 
-def test_reference_rule_matches_paper_implicit_form_where_it_exists():
-    """Where the paper's p = K(phi')(phi/phi' - 1) has a well-conditioned solution (phi 0.3,
-    tension and compression), the group-code rule gives phi' within |p|/K of it."""
+def test_reference_rule_is_the_paper_implicit_form():
+    """The same root as scipy's brentq on p = K(phi')(phi/phi' - 1) (tension, compression)."""
     from scipy.optimize import brentq
     rs = M.RHO_S
-    for phi, start, p_yield in ((0.3, 0.35, M.tensile_strength(0.3)),
-                                (0.3, 0.2, M.compressive_strength(0.3))):
-        p, rr, kk, reg = M.eos_update(phi * rs, start * rs, M.bulk_modulus(start), rs)
-        implicit = brentq(lambda q: M.bulk_modulus(q) * (phi / q - 1.0) - p_yield,
-                          0.5 * phi, 1.5 * phi)
-        assert rr / rs == pytest.approx(implicit, rel=2 * abs(p_yield) / kk)
+    for phi, start in ((0.10, 0.15), (0.3, 0.35), (0.3, 0.25), (0.56, 0.50)):
+        k0 = M.bulk_modulus(start)
+        p, rr, kk, reg = M.eos_update(phi * rs, start * rs, k0, rs)
+        assert reg != M.ELASTIC, (phi, start)
+        implicit = brentq(lambda q: max(M.bulk_modulus(q), M.K_MIN) * (phi / q - 1.0) - p,
+                          min(phi, start), max(phi, start), xtol=1e-15)
+        assert rr / rs == pytest.approx(implicit, rel=1e-10)
