@@ -107,40 +107,55 @@ class SnapshotWriter:
         self._write_xdmf()
 
     def _write_xdmf(self) -> None:
-        fn = self.path.name
-        grids = []
-        for name, t, n in self._entries:
-            attrs = []
-            for fld, ncomp, typ in (("velocity", 3, "Vector"), ("phi", 1, "Scalar"),
-                                    ("pressure", 1, "Scalar"), ("stress_deviator", 6, "Matrix"),
-                                    ("fragment", 1, "Scalar"), ("body", 1, "Scalar")):
-                nt = "Int" if fld in ("fragment", "body") else "Float"
-                prec = 4 if nt == "Int" else 8
-                dims = f"{n} {ncomp}" if ncomp > 1 else f"{n}"
-                attrs.append(
-                    f'        <Attribute Name="{fld}" AttributeType="{typ}" Center="Node">\n'
-                    f'          <DataItem Dimensions="{dims}" NumberType="{nt}" '
-                    f'Precision="{prec}" Format="HDF">{fn}:{name}/{fld}</DataItem>\n'
-                    f'        </Attribute>')
-            grids.append(
-                f'      <Grid Name="{name[1:]}" GridType="Uniform">\n'
-                f'        <Time Value="{t:.9g}"/>\n'
-                f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
-                f'        <Geometry GeometryType="XYZ">\n'
-                f'          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
-                f'Format="HDF">{fn}:{name}/position</DataItem>\n'
-                f'        </Geometry>\n' + "\n".join(attrs) + "\n      </Grid>")
-        xml = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
-               '    <Grid Name="porosph" GridType="Collection" CollectionType="Temporal">\n'
-               + "\n".join(grids) + "\n    </Grid>\n  </Domain>\n</Xdmf>\n")
-        tmp = self.path.with_suffix(".xdmf.tmp")
-        tmp.write_text(xml)
-        os.replace(tmp, self.path.with_suffix(".xdmf"))
+        write_xdmf(self.path, self._entries)
 
     def close(self) -> None:
         if self._h5:
             self._h5.close()
             self._h5 = None
+
+
+def write_xdmf(path, entries) -> None:
+    """Write (atomically) the XDMF index of snapshot file ``path``; ``entries``: (group name,
+    time, particle count) per snapshot.  ParaView and pyvista open the .xdmf."""
+    path = Path(path)
+    fn = path.name
+    grids = []
+    for name, t, n in entries:
+        attrs = []
+        for fld, ncomp, typ in (("velocity", 3, "Vector"), ("phi", 1, "Scalar"),
+                                ("pressure", 1, "Scalar"), ("stress_deviator", 6, "Matrix"),
+                                ("fragment", 1, "Scalar"), ("body", 1, "Scalar")):
+            nt = "Int" if fld in ("fragment", "body") else "Float"
+            prec = 4 if nt == "Int" else 8
+            dims = f"{n} {ncomp}" if ncomp > 1 else f"{n}"
+            attrs.append(
+                f'        <Attribute Name="{fld}" AttributeType="{typ}" Center="Node">\n'
+                f'          <DataItem Dimensions="{dims}" NumberType="{nt}" '
+                f'Precision="{prec}" Format="HDF">{fn}:{name}/{fld}</DataItem>\n'
+                f'        </Attribute>')
+        grids.append(
+            f'      <Grid Name="{name[1:]}" GridType="Uniform">\n'
+            f'        <Time Value="{t:.9g}"/>\n'
+            f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
+            f'        <Geometry GeometryType="XYZ">\n'
+            f'          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
+            f'Format="HDF">{fn}:{name}/position</DataItem>\n'
+            f'        </Geometry>\n' + "\n".join(attrs) + "\n      </Grid>")
+    xml = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+           '    <Grid Name="porosph" GridType="Collection" CollectionType="Temporal">\n'
+           + "\n".join(grids) + "\n    </Grid>\n  </Domain>\n</Xdmf>\n")
+    tmp = path.with_suffix(".xdmf.tmp")
+    tmp.write_text(xml)
+    os.replace(tmp, path.with_suffix(".xdmf"))
+
+
+def reindex_snapshot(path) -> None:
+    """Rebuild the XDMF index from the HDF5 file itself (e.g. after renaming it)."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        entries = [(f"/{k}", float(f[k].attrs["time"]), len(f[k]["pid"])) for k in sorted(f)]
+    write_xdmf(path, entries)
 
 
 def snapshot_names(path) -> list:

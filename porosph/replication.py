@@ -637,3 +637,39 @@ def record_row(rec: dict) -> dict:
                                                                        rec["m_p"], sc["v"])),
                 phi_largest=rec["phi_largest"], wall_s=rec["wall_s"],
                 t_stop=rec["t_stop"], stop_reason=rec["stop_reason"])
+
+
+# ------------------------------------------------------------------------ snapshots ---
+SNAPSHOTS = ROOT / "data" / "snapshots"
+
+
+def snapshot_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
+    return (root or SNAPSHOTS) / tier_name(tier) / f"p{PHYSICS_VERSION}" / (
+        sc.stem(tier_spacing(tier)) + ".h5")
+
+
+def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
+                 simulate: bool = True) -> Path | None:
+    """HDF5 snapshots (t = 0 and every 0.1 s to ``t_end``, not stopping at fragmentation)
+    of a scenario for renders; reuses an existing file, or returns None when it is missing
+    and ``simulate`` is False."""
+    from .scenes import collision
+    from .simulation import run_collision
+    path = snapshot_path(sc, tier, root)
+    if path.exists():
+        return path
+    if not simulate:
+        return None
+    tmp = path.with_name(path.stem + ".partial.h5")
+    scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
+                      anchor=sc.anchor, rotate_target=sc.rotate_target,
+                      rotate_projectile=sc.rotate_projectile)
+    rec = run_collision(scene, t_end=t_end, stop_on_fragmentation=False, snapshot_path=tmp,
+                        snapshot_interval=0.1, progress=False)
+    io.write_json_atomic(path.with_suffix(".json"),
+                         {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
+    os.replace(tmp, path)
+    tmp.with_suffix(".xdmf").unlink(missing_ok=True)
+    io.reindex_snapshot(path)
+    return path
+
