@@ -1,0 +1,40 @@
+"""Stability stress grid: phi x v x R_p at a coarse spacing (see porosph.stability).
+
+Writes data/stability/grid.json (atomically) and prints one line per run.
+
+    python benchmarks/stability_grid.py [--spacing-mm 12] [--t-end 0.1]
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from porosph import io
+from porosph.stability import TOLERANCES, grid
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--spacing-mm", type=float, default=12.0)
+    ap.add_argument("--t-end", type=float, default=0.1)
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1]
+                    / "data" / "stability" / "grid.json")
+    a = ap.parse_args()
+    rows = grid(spacing=a.spacing_mm / 1000, t_end=a.t_end)
+    io.write_json_atomic(a.out, dict(tolerances=TOLERANCES, spacing_mm=a.spacing_mm,
+                                     t_end=a.t_end, runs=rows, provenance=io.provenance()))
+    for r in rows:
+        print(f"phi={r['phi']:.2f} v={r['v']:5.1f} R_p={r['R_p'] * 100:4.0f}cm "
+              f"n={r['n_particles']:6d} steps={r['steps']:5d} "
+              + ("NaN" if not r["finite"] else
+                 f"dE={r['energy_error']:.1e} vmax/v={r['speed_ratio']:.2f} "
+                 f"dt_min/dt0={r['dt_ratio']:.2f} dmin/d={r['min_pair_ratio']:.2f} "
+                 f"paired={r['paired_fraction']:.3f}")
+              + f" {'stable' if r['stable'] else 'UNSTABLE'}"
+              + (" paired" if r.get("pairing") else "") + f" ({r['wall_s']:.0f} s)")
+    print(f"{sum(r['stable'] for r in rows)}/{len(rows)} runs stable, "
+          f"{sum(bool(r.get('pairing')) for r in rows)} with pairing (tolerances {TOLERANCES})")
+
+
+if __name__ == "__main__":
+    main()
