@@ -8,6 +8,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from porosph import replication as rp
@@ -173,3 +174,15 @@ def test_early_stop_validation_flags_a_false_decision(tmp_path):
     assert not v["summary"]["passed"] and v["summary"]["false_decisions"] == 1
     _fake_record(tmp_path, b, True, 0.2, 3.5, 3.3)  # decided, but m1 moved by 6 %
     assert not rp.validate_early_stop("ci", tmp_path)["summary"]["passed"]
+
+
+def test_extrapolation_recovers_a_known_convergence_law():
+    d = np.array([10.4, 7.8, 5.2, 3.9])
+    v = 10.0 + 0.05 * d ** 2
+    r = rp.extrapolate_threshold(d, v, np.full(4, 1e-6), draws=50)
+    assert r["predictions"][0]["median"] == pytest.approx(10.0, abs=1e-3)
+    assert r["predictions"][1]["median"] == pytest.approx(10.0 + 0.05 * 2.6 ** 2, abs=1e-3)
+    assert r["order"]["median"] == pytest.approx(2.0, abs=1e-3)
+    wide = rp.extrapolate_threshold(d, v, np.full(4, 0.5), draws=300)
+    p = wide["predictions"][1]
+    assert p["lo"] < 10.34 < p["hi"]  # brackets widen the interval around the truth
