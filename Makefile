@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.porosph-installed
 
-.PHONY: demo test test-fast check book bench clean-cache
+.PHONY: demo test test-fast check book bench clean-cache browser
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -20,7 +20,14 @@ demo: $(STAMP)
 # the replication check: re-simulate the committed CI subset of the paper's table rows at
 # the ci tier (data/baselines/x4.json, about 10 minutes on 2 cores) and fail if the outcome
 # agreement with the tables falls below the committed baseline.
-test: test-fast check
+test: browser test-fast check
+
+# Debian's chromium for the book's browser check (tests/test_book.py); installed with apt when
+# missing and possible (root), else that one test is skipped with a message.
+browser:
+	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
+	  && (apt-get install -y -q chromium >/dev/null 2>&1 || (apt-get update -q >/dev/null 2>&1 \
+	  && apt-get install -y -q chromium >/dev/null 2>&1)) ; } || echo "chromium not installed: browser check skipped"
 
 test-fast: $(STAMP) clean-cache
 	$(PY) -m pytest -q

@@ -42,3 +42,82 @@ def run_all(parameters: dict | None = None) -> Path:
     for name in chapters():
         execute(name, parameters=parameters)
     return build()
+
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync"]
+
+_IMGCHECK = """<!doctype html><html><body><pre id="out">pending</pre><script>
+(async () => {
+  const pages = %s;
+  const lines = [];
+  for (const p of pages) {
+    const html = await (await fetch(p)).text();
+    const doc = new DOMParser().parseFromString(html, "text/html");
+    const srcs = [...doc.querySelectorAll("img")].map(i => new URL(i.getAttribute("src"), new URL(p, location.href)).href);
+    let ok = 0;
+    await Promise.all(srcs.map(s => new Promise(res => {
+      const im = new Image();
+      im.onload = () => { if (im.naturalWidth > 0) ok++; res(); };
+      im.onerror = () => res();
+      im.src = s;
+    })));
+    lines.push(`${p} ${ok}/${srcs.length}`);
+  }
+  document.getElementById("out").textContent = "IMGCHECK\\n" + lines.join("\\n") + "\\nEND";
+})();
+</script></body></html>"""
+
+
+def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
+                  screenshot: Path | None = None, page: str = "chapters/porosity.html") -> dict:
+    """Open the built book in headless Chromium over a localhost server: every chapter's
+    images must load in the browser (naturalWidth > 0), and one page is screenshotted.
+    Returns {'pages': {page: (loaded, total)}, 'screenshot': path}."""
+    import functools
+    import http.server
+    import re
+    import tempfile
+    import threading
+
+    html = Path(html or BOOK / "_build" / "html")
+    pages = [f"chapters/{n}.html" for n in chapters()]
+    check = html / "_imgcheck.html"
+    check.write_text(_IMGCHECK % json_list(pages))
+    class Quiet(http.server.SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    handler = functools.partial(Quiet, directory=str(html))
+    srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=srv.serve_forever, daemon=True).start()
+    base = f"http://127.0.0.1:{srv.server_address[1]}"
+    try:
+        with tempfile.TemporaryDirectory() as prof:
+            flags = CHROMIUM_FLAGS + [f"--user-data-dir={prof}"]
+            r = subprocess.run([chromium, *flags, "--virtual-time-budget=20000", "--dump-dom",
+                                f"{base}/_imgcheck.html"], capture_output=True, text=True,
+                               timeout=180)
+            m = re.search(r"IMGCHECK\n(.*?)\nEND", r.stdout, re.S)
+            if not m:
+                raise RuntimeError(f"image check did not finish:\n{r.stdout[-2000:]}\n"
+                                   f"{r.stderr[-2000:]}")
+            res = {}
+            for line in m.group(1).splitlines():
+                name, frac = line.rsplit(" ", 1)
+                a, b = frac.split("/")
+                res[name] = (int(a), int(b))
+            shot = Path(screenshot or html / "_screenshot.png")
+            subprocess.run([chromium, *flags, f"--screenshot={shot}", "--window-size=1280,2400",
+                            "--virtual-time-budget=10000", f"{base}/{page}"],
+                           capture_output=True, text=True, timeout=180)
+    finally:
+        srv.shutdown()
+        check.unlink(missing_ok=True)
+    return dict(pages=res, screenshot=shot if shot.exists() else None)
+
+
+def json_list(items) -> str:
+    import json
+    return json.dumps(list(items))

@@ -59,3 +59,24 @@ def test_book_numbers_match_the_committed_records():
                     assert rp.book_summary(res, conf) == shown, name
                     stamps += 1
     assert stamps >= 1
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/usr/bin/chromium"),
+                    reason="Debian chromium not installed (make test installs it with apt)")
+def test_built_book_shows_its_figures_in_a_browser(tmp_path):
+    """Headless Chromium loads every chapter's images (naturalWidth > 0) and screenshots a
+    chapter page with figures on it (not a blank page)."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from porosph import book
+    tmp_book = tmp_path / "book"
+    shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
+    html = book.build(tmp_book)
+    res = book.browser_check(html, screenshot=tmp_path / "page.png")
+    assert set(res["pages"]) == {f"chapters/{n}.html" for n in book.chapters()}
+    for page, (loaded, total) in res["pages"].items():
+        assert total >= 1 and loaded == total, (page, loaded, total)
+    img = mpimg.imread(res["screenshot"])[..., :3]
+    coloured = np.abs(img - img.mean(axis=2, keepdims=True)).max(axis=2) > 0.1
+    assert coloured.mean() > 0.002  # coloured figure content rendered on the page
