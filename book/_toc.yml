@@ -10,3 +10,4 @@ chapters:
   - file: chapters/numerical_tests
   - file: chapters/fidelity
   - file: chapters/performance
+  - file: chapters/summary
