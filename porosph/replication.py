@@ -204,25 +204,30 @@ def load_records(tier: str, root: Path | None = None,
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
-                 early_stop: bool = True) -> dict:
+                 early_stop: bool = True, settings: dict | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
 
     ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
-    every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation)."""
+    every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
+    ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
+    runs their own ``root``, e.g. data/study/<name>, never the tier records)."""
     import numba
 
     from .scenes import collision
     from .simulation import run_collision
+
+    from .integrator import NumericalSettings
 
     if threads:
         numba.set_num_threads(threads)
     path = record_path(sc, tier, root)
     t0 = time.perf_counter()
     try:
+        ns = NumericalSettings(**(settings or {}))
         scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
                           anchor=sc.anchor, rotate_target=sc.rotate_target,
-                          rotate_projectile=sc.rotate_projectile)
-        rec = run_collision(scene, t_end=t_end, progress=False, max_wall_s=max_wall_s,
+                          rotate_projectile=sc.rotate_projectile, h_factor=ns.h_factor)
+        rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
                             early_stop=early_stop)
         rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
             else rec["stop_reason"]
@@ -236,21 +241,22 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
 
 
 def _run_job(args):
-    sc, tier, root, threads, max_wall_s, early_stop = args
-    rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop)
+    sc, tier, root, threads, max_wall_s, early_stop, settings = args
+    rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
+                       settings=settings)
     return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
 
 
 def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
           threads: int | None = None, scheduler: str | None = None,
           max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
-          early_stop: bool = True):
+          early_stop: bool = True, settings: dict | None = None):
     """Run every scenario without a finished record at ``tier``; returns the records.
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
     threads each (default: 1 per worker when several scenarios are pending, else all
     cores).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
-    a cluster ("local" starts a LocalCluster)."""
+    a cluster ("local" starts a LocalCluster).  ``settings``: see run_scenario (studies)."""
     from tqdm.auto import tqdm
 
     tier = tier_name(tier)
@@ -262,7 +268,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:
         workers = max(1, ncores // threads)
-    jobs = [(s, tier, root, threads, max_wall_s, early_stop) for s in todo]
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings) for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
         if jobs and scheduler:
