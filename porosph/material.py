@@ -19,7 +19,7 @@ import numpy as np
 # --- calibrated constants (paper, Sect. 3; Guettler et al. 2009, Geretshauser et al. 2010) ---
 RHO_S = 2000.0          # matrix density of SiO2 [kg/m^3]
 K0 = 4.5e3              # bulk modulus at phi_RBD [Pa]
-GAMMA = 4.0             # bulk-modulus exponent
+GAMMA = 4               # bulk-modulus exponent (an integer: numba raises to it by multiplication)
 PHI_RBD = 0.15          # filling factor of uncompressed (random ballistic deposition) dust
 PHI_1 = 0.12            # lower porosity limit of the compressive strength
 PHI_2 = 0.58            # upper porosity limit: Sigma -> infinity (fully compact)
@@ -132,8 +132,10 @@ def line_modulus_nb(phi_ref):
 
 @nb.njit(cache=True)
 def _line_residual(q, phi, p):
-    # paper: p = K(phi') (phi/phi' - 1), as a function of the unknown phi' = q
-    return line_modulus_nb(q) * (phi / q - 1.0) - p
+    # paper: p = K(phi')(phi/phi' - 1) as a function of the unknown phi' = q, and its slope
+    k = line_modulus_nb(q)
+    dk = GAMMA * k / q if k > K_MIN else 0.0
+    return k * (phi / q - 1.0) - p, dk * (phi / q - 1.0) - k * phi / (q * q)
 
 
 @nb.njit(cache=True)
@@ -142,37 +144,38 @@ def _reference_for(rho, p, rho_ref_old, rho_s):
     # p = K(phi')(phi/phi' - 1).  The root lies between the current phi and the old phi'
     # (residual -p at phi' = phi; trial - p, of the other sign, at the old phi'), so it is
     # bracketed: phi' moves up in compression and down in tension, as the paper says.
-    # Illinois regula falsi to 1e-13 relative.  (Physics v1 iterated a fixed point that
-    # diverged in tension below phi ~ 0.15.)
+    # Newton from the old line's estimate, bisecting whenever a step leaves the bracket;
+    # 2-3 iterations to 1e-10 of p.  (Physics v1 iterated a fixed point that diverged in
+    # tension below phi ~ 0.15.)
     phi = rho / rho_s
-    a = phi
-    b = rho_ref_old / rho_s
-    fa = _line_residual(a, phi, p)
-    fb = _line_residual(b, phi, p)
-    if fa == 0.0:
+    q_old = rho_ref_old / rho_s
+    f_old, _ = _line_residual(q_old, phi, p)
+    if p == 0.0:
         return rho, line_modulus_nb(phi)
-    if fa * fb > 0.0:
+    if f_old * (-p) > 0.0:
         # not bracketed: only for a state whose modulus is not K(phi') (never produced by
         # this module); take the line of modulus K(phi) through the point
         k = line_modulus_nb(phi)
         return rho / (1.0 + p / k), k
-    side = 0
-    q = b
-    for _ in range(100):
-        q = (a * fb - b * fa) / (fb - fa)
-        fq = _line_residual(q, phi, p)
-        if fq * fb > 0.0:
-            b, fb = q, fq
-            if side == -1:
-                fa *= 0.5
-            side = -1
-        else:
-            a, fa = q, fq
-            if side == 1:
-                fb *= 0.5
-            side = 1
-        if abs(b - a) <= 1e-13 * phi or fq == 0.0:
+    lo, hi = (phi, q_old) if phi < q_old else (q_old, phi)
+    f_lo = -p if phi < q_old else f_old  # sign of the residual at lo
+    q = phi / (1.0 + p / line_modulus_nb(q_old))  # the old line's modulus: a close start
+    if not lo < q < hi:
+        q = 0.5 * (lo + hi)
+    tol = 1e-10 * abs(p)  # the line passes through the yield point to 1e-10 of p
+    for _ in range(60):
+        f, df = _line_residual(q, phi, p)
+        if abs(f) <= tol:
             break
+        if (f < 0.0) == (f_lo < 0.0):
+            lo = q
+        else:
+            hi = q
+        step = f / df if df != 0.0 else 0.0
+        q_new = q - step
+        if not lo < q_new < hi or df == 0.0:
+            q_new = 0.5 * (lo + hi)
+        q = q_new
     return q * rho_s, line_modulus_nb(q)
 
 

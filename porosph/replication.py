@@ -507,7 +507,7 @@ def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:
     return dict(tier=tier_name(tier), physics_version=PHYSICS_VERSION,
                 scenarios=[asdict(s) for s in scenarios], agree=ag["agree"],
                 simulated=ag["simulated"], outcomes=ag["outcomes"],
-                wall_s=float(sum(r.get("wall_s") or 0 for r in sel.values())),
+                wall_s=float(sum(expected_wall(r) for r in sel.values())),  # with early stop
                 numba_threads=1)
 
 
