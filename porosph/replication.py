@@ -656,9 +656,9 @@ def snapshot_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
 
 def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
                  simulate: bool = True) -> Path | None:
-    """HDF5 snapshots (t = 0 and every 0.1 s to ``t_end``, not stopping at fragmentation)
-    of a scenario for renders; reuses an existing file, or returns None when it is missing
-    and ``simulate`` is False."""
+    """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
+    renders; reuses an existing file, or returns None when it is missing and ``simulate``
+    is False."""
     from .scenes import collision
     from .simulation import run_collision
     path = snapshot_path(sc, tier, root)
@@ -671,7 +671,7 @@ def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None 
                       anchor=sc.anchor, rotate_target=sc.rotate_target,
                       rotate_projectile=sc.rotate_projectile)
     rec = run_collision(scene, t_end=t_end, stop_on_fragmentation=False, snapshot_path=tmp,
-                        snapshot_interval=0.1, progress=False)
+                        progress=False)
     io.write_json_atomic(path.with_suffix(".json"),
                          {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
     os.replace(tmp, path)
