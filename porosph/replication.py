@@ -301,9 +301,12 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 
 def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
                      bracket: Bracket | None = None, max_runs: int = 12,
-                     threads: int | None = None, progress: bool = False) -> dict:
+                     threads: int | None = None, progress: bool = False,
+                     v_max: float = 30.0) -> dict:
     """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
-    (default: the published one; one-sided brackets are widened by factors of 1.5)."""
+    (default: the published one; one-sided brackets are widened by factors of 1.5, never
+    beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
+    about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max)."""
     phi, R_t, R_p = config
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
@@ -322,7 +325,10 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     while not outcome(lo) and len(runs) < max_runs:
         hi, lo = lo, lo / 1.5
     while outcome(hi) and len(runs) < max_runs:
-        lo, hi = hi, hi * 1.5
+        if hi >= v_max:
+            return dict(config=config, v_th=None, err=None, v_grow=hi, v_frag=None,
+                        runs=runs, converged=False)
+        lo, hi = hi, min(hi * 1.5, v_max)
     while hi - lo > 2 * tol + 1e-9 and len(runs) < max_runs:
         mid = round(0.5 * (lo + hi), 4)
         if outcome(mid):
