@@ -310,7 +310,7 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     phi, R_t, R_p = config
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
-    hi = b.v_frag if b.v_frag is not None else lo * 1.5
+    hi = b.v_frag if b.v_frag is not None else min(lo * 1.5, max(v_max, lo))
     runs = []
 
     def outcome(v):
