@@ -525,35 +525,45 @@ def expected_wall(rec: dict) -> float:
     return float(rec.get("wall_s") or 0.0)
 
 
-def validate_early_stop(tier: str, root: Path | None = None, mass_tol: float = 0.01) -> dict:
-    """Check the growth decision (simulation.DecisionRule) against the full-length runs of a
-    tier: for every record run without early stop, the decision must not have been taken
-    in a run that later fragmented, and m1 at the decision must be within ``mass_tol`` of
-    m1 at the end.  Returns per-run rows and a summary (runs, decided, false decisions,
-    worst mass change, wall and simulated time saved)."""
+def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
+                        mass_tol: float = 0.01, rule=None) -> dict:
+    """Check a growth-decision rule (default: simulation.DecisionRule()) against every
+    full-length run of the given tiers, after the fact from each record's history: the
+    rule must never decide in a run that later fragments, and m1 at the decision must be
+    within ``mass_tol`` of m1 at the end.  Returns per-run rows and a summary (runs,
+    decided, false decisions, worst mass change, wall time saved)."""
+    from .simulation import DecisionRule
+    rule = rule or DecisionRule()
     rows = []
-    for sc, r in sorted(load_records(tier, root).items(), key=lambda t: t[0].name):
-        if r.get("status") != "ok" or r.get("early_stop", True) or "t_decided" not in r:
-            continue
-        dec = r["t_decided"] is not None
-        dm = abs(r["m1_decided"] - r["m1"]) / r["m1"] if dec else None
-        rows.append(dict(name=sc.name, phi=sc.phi, R_t_cm=sc.R_t * 100, R_p_cm=sc.R_p * 100,
-                         v=sc.v, growth=bool(r["growth"]), stop_reason=r["stop_reason"],
-                         t_stop=r["t_stop"], t_decided=r["t_decided"],
-                         changed=bool(dec and not r["growth"]),
-                         m1_rel_change=dm, wall_s=r["wall_s"],
-                         wall_s_decided=r["wall_s_decided"]))
+    for tier in ([tiers] if isinstance(tiers, str) else tiers):
+        for sc, r in sorted(load_records(tier, root).items(), key=lambda t: t[0].name):
+            h = r.get("history", {})
+            if r.get("status") != "ok" or r.get("early_stop", True) or "m1_tight" not in h:
+                continue
+            i = rule.decide(h, r["E_init"], r["m_t"])
+            dec = i is not None
+            t_dec = h["t"][i] if dec else None
+            dm = abs(h["m1"][i] - r["m1"]) / r["m1"] if dec else None
+            # wall to the decision, pro rata of simulated time (steps cost about the same)
+            w_dec = r["wall_s"] * t_dec / r["t_stop"] if dec else None
+            rows.append(dict(tier=tier_name(tier), name=sc.name, phi=sc.phi,
+                             R_t_cm=sc.R_t * 100, R_p_cm=sc.R_p * 100, v=sc.v,
+                             growth=bool(r["growth"]), stop_reason=r["stop_reason"],
+                             t_stop=r["t_stop"], t_decided=t_dec,
+                             changed=bool(dec and not r["growth"]), m1_rel_change=dm,
+                             wall_s=r["wall_s"], wall_s_decided=w_dec))
     dec = [x for x in rows if x["t_decided"] is not None]
     grow = [x for x in rows if x["growth"]]
-    undecided_growth = [x["name"] for x in grow if x["t_decided"] is None]
     wall_full = sum(x["wall_s"] for x in rows)
-    wall_es = sum(x["wall_s_decided"] if x["t_decided"] is not None and x["growth"]
-                  else x["wall_s"] for x in rows)
+    wall_es = sum(x["wall_s_decided"] if x["t_decided"] is not None else x["wall_s"]
+                  for x in rows)
     worst = max((x["m1_rel_change"] for x in dec), default=None)
-    summary = dict(tier=tier_name(tier), runs=len(rows), growth_runs=len(grow),
-                   decided=len(dec), false_decisions=sum(x["changed"] for x in rows),
-                   undecided_growth=undecided_growth, worst_m1_rel_change=worst,
-                   mass_tol=mass_tol,
+    summary = dict(tiers=[tier_name(t) for t in ([tiers] if isinstance(tiers, str) else tiers)],
+                   rule=asdict(rule), runs=len(rows), growth_runs=len(grow),
+                   fragmentation_runs=len(rows) - len(grow), decided=len(dec),
+                   false_decisions=sum(x["changed"] for x in rows),
+                   undecided_growth=[x["name"] for x in grow if x["t_decided"] is None],
+                   worst_m1_rel_change=worst, mass_tol=mass_tol,
                    passed=bool(rows) and not any(x["changed"] for x in rows)
                    and (worst is None or worst <= mass_tol),
                    wall_s_full=wall_full, wall_s_early_stop=wall_es,

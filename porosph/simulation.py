@@ -43,16 +43,20 @@ class DecisionRule:
     """When a run that has not fragmented is decided as growth (early termination).
 
     Growth is decided once, at every check during the last ``hold`` seconds, (1) the kinetic
-    energy left in the centre-of-mass frame is below ``kinetic_fraction`` x E_init (no
-    energy left to break anything) and (2) the largest body is heavier than the target even
-    when bodies are linked only by nearest/face-diagonal neighbours (linking length
-    ``tight_link`` x lattice spacing instead of the kernel support 2h = 2.4 spacings): no
-    crack is opening through it.  Condition (2) exists because a run at 5.2 mm sat merged
-    with E_kin ~ 1e-4 E_init from 0.18 s and then lost a quarter of the target at 0.27 s
-    through a slowly opening crack (data/results/x2/p1/10cm-6cm-35pc-12ms_d5.2mm.json).
-    Validated against full 1 s runs (see the performance chapter)."""
+    energy left in the centre-of-mass frame is below ``kinetic_fraction`` x E_init and (2)
+    the largest body is heavier than the target even when bodies are linked only by
+    nearest/face-diagonal neighbours (``tight_link`` x lattice spacing instead of the
+    kernel support 2h = 2.4 spacings).
 
-    kinetic_fraction: float = 1e-3
+    Why 1e-5: a first rule with 1e-3 was refuted in shadow mode by 10cm-6cm-35%-12 m/s at
+    5.2 mm: it would have stopped at 0.13 s as growth, but a quarter of the target drifted
+    off at ~0.1 m/s (E_kin plateau at 1.0-1.3e-4 E_init, undamped) and separated at 0.27 s;
+    the tight link saw the crack only 0.03 s before the outcome analysis did.  Settled
+    growth runs decay below 1e-5 (25 full-length runs at 10.4 mm: by 0.07-0.49 s), a
+    drifting piece does not.  Validated on every full-length record
+    (replication.validate_early_stop, performance chapter)."""
+
+    kinetic_fraction: float = 1e-5
     tight_link: float = 1.5
     hold: float = 0.05
 
@@ -66,6 +70,22 @@ class DecisionRule:
     def quiet(self, e_kin_cm: float, e_init: float, m1_tight: float, m_t: float) -> bool:
         """Both conditions at one check."""
         return e_kin_cm < self.kinetic_fraction * e_init and m1_tight > m_t * (1.0 + 1e-9)
+
+    def decide(self, history: dict, e_init: float, m_t: float):
+        """Index of the check at which this rule decides growth in a run's history (the
+        same logic as run_collision), or None: lets a full-length record validate any
+        rule after the fact."""
+        since = None
+        for i, t in enumerate(history["t"]):
+            if history["m1"][i] < m_t * (1.0 - 1e-9):
+                return None  # fragmented first
+            if self.quiet(history["E_kin_cm"][i], e_init, history["m1_tight"][i], m_t):
+                since = t if since is None else since
+            else:
+                since = None
+            if since is not None and t - since >= self.hold - 1e-9:
+                return i
+        return None
 
 
 def dry_record(scene: CollisionScene, settings: NumericalSettings) -> dict:
