@@ -58,5 +58,23 @@ def test_decision_rule_validates_its_parameters():
     with pytest.raises(ValueError, match="tight_link"):
         DecisionRule(tight_link=3.0)
     r = DecisionRule()
-    assert r.quiet(1e-4, 1.0, 2.0, 1.0) and not r.quiet(1e-2, 1.0, 2.0, 1.0)
-    assert not r.quiet(1e-4, 1.0, 1.0, 1.0)  # a crack at the tight link: not decided
+    assert r.quiet(1e-6, 1.0, 2.0, 1.0) and not r.quiet(1e-4, 1.0, 2.0, 1.0)
+    assert not r.quiet(1e-6, 1.0, 1.0, 1.0)  # a crack at the tight link: not decided
+
+
+def test_decision_from_history_matches_the_rule():
+    """The after-the-fact decision used for validation: quiet for `hold` seconds, never
+    after fragmentation; a kinetic-energy plateau above the threshold (a drifting piece)
+    is never decided."""
+    from porosph.simulation import DecisionRule
+    t = [0.01 * k for k in range(1, 31)]
+    settled = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
+                   E_kin_cm=[10 ** (-1 - 0.3 * k) for k in range(30)])
+    r = DecisionRule()
+    i = r.decide(settled, 1.0, 1.0)
+    first_quiet = next(k for k, e in enumerate(settled["E_kin_cm"]) if e < 1e-5)
+    assert i is not None and t[i] - t[first_quiet] == pytest.approx(0.05)
+    drifting = dict(settled, E_kin_cm=[1e-4] * 30)
+    assert r.decide(drifting, 1.0, 1.0) is None
+    broken = dict(settled, m1=[2.0] * 10 + [0.9] * 20)
+    assert r.decide(broken, 1.0, 1.0) is None

@@ -153,27 +153,30 @@ def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
     assert len(rp.budgeted_subset("ci", 1000.0, workers=2, root=tmp_path)) == 4
 
 
-def _fake_record(root, sc, growth, t_decided, m1, m1_decided, early_stop=False):
+def _fake_record(root, sc, growth, e_kin, m1_end, frag_at=None):
+    """A full-length record whose history has a constant kinetic energy e_kin (x E_init)
+    and, with frag_at (an index), the largest body falling below m_t from there on."""
     from porosph import io
-    rec = dict(status="ok", growth=growth, early_stop=early_stop, t_decided=t_decided,
-               m1=m1, m1_decided=m1_decided, wall_s=100.0, stop_reason="t_end",
-               t_stop=1.0, wall_s_decided=10.0 if t_decided else None,
-               scenario=rp.asdict(sc))
+    t = [0.01 * k for k in range(1, 41)]
+    m1 = [2.0] * 40 if frag_at is None else [2.0] * frag_at + [0.9] * (40 - frag_at)
+    rec = dict(status="ok", growth=growth, early_stop=False, m1=m1_end, m_t=1.0, E_init=1.0,
+               wall_s=100.0, stop_reason="t_end", t_stop=0.4, scenario=rp.asdict(sc),
+               history=dict(t=t, m1=m1, m1_tight=list(m1), E_kin_cm=[e_kin] * 40))
     io.write_json_atomic(rp.record_path(sc, "ci", root), rec)
 
 
 def test_early_stop_validation_flags_a_false_decision(tmp_path):
+    from porosph.simulation import DecisionRule
     a, b, c = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (5.0, 11.0, 30.0))
-    _fake_record(tmp_path, a, True, 0.1, 3.5, 3.49)
-    _fake_record(tmp_path, c, False, None, 2.0, None)
+    _fake_record(tmp_path, a, True, 1e-7, 2.0)        # settled growth: decided
+    _fake_record(tmp_path, c, False, 1e-2, 0.5, 5)    # fast fragmentation: never quiet
     v = rp.validate_early_stop("ci", tmp_path)
     assert v["summary"]["passed"] and v["summary"]["decided"] == 1
-    assert v["summary"]["wall_s_early_stop"] == pytest.approx(110.0)
-    _fake_record(tmp_path, b, False, 0.2, 2.0, 3.5)  # decided growth, then fragmented
-    v = rp.validate_early_stop("ci", tmp_path)
-    assert not v["summary"]["passed"] and v["summary"]["false_decisions"] == 1
-    _fake_record(tmp_path, b, True, 0.2, 3.5, 3.3)  # decided, but m1 moved by 6 %
-    assert not rp.validate_early_stop("ci", tmp_path)["summary"]["passed"]
+    assert v["summary"]["wall_s_early_stop"] < v["summary"]["wall_s_full"]
+    _fake_record(tmp_path, b, False, 1e-4, 0.9, 30)   # quiet at 1e-4, cracks at 0.3 s
+    assert rp.validate_early_stop("ci", tmp_path)["summary"]["passed"]  # 1e-5 rule holds
+    loose = rp.validate_early_stop("ci", tmp_path, rule=DecisionRule(kinetic_fraction=1e-3))
+    assert not loose["summary"]["passed"] and loose["summary"]["false_decisions"] == 1
 
 
 def test_extrapolation_recovers_a_known_convergence_law():
