@@ -10,14 +10,9 @@ def strengths_figure(phi=None, ax=None):
     """The paper's strengths figure (fig:strengths): |T|, Sigma and Y against phi, with the
     elastic compression band (0 < p < Sigma, grey) and the elastic tension band
     (T < p < 0, hatched).  Returns the matplotlib Figure."""
-    import matplotlib.pyplot as plt
-
     if phi is None:
         phi = np.linspace(M.PHI_1 + 1e-3, M.PHI_2 - 1e-3, 400)
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax)
     sig = M.compressive_strength(phi)
     ten = M.tensile_strength(phi)
     y = M.shear_strength(phi)
@@ -56,12 +51,7 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
                       xlabel=None, offset=0.08):
     """Threshold velocities against ``x`` for the configurations of :func:`compare`: the
     published bracket (filled) beside ours (open, shifted by ``offset`` in x)."""
-    import matplotlib.pyplot as plt
-
-    if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 4.2))
-    else:
-        fig = ax.figure
+    fig, ax = _axes(ax)
     rows = [c for c in configs if select is None or select(c)]
     # descending, so that phi = 35, 25, 15 % get black squares, red triangles, blue circles
     # as in the paper

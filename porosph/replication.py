@@ -202,6 +202,14 @@ def load_records(tier: str, root: Path | None = None,
     return out
 
 
+def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
+    """The collision scene of a scenario at a tier's lattice spacing."""
+    from .scenes import collision
+    return collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
+                     anchor=sc.anchor, rotate_target=sc.rotate_target,
+                     rotate_projectile=sc.rotate_projectile, h_factor=h_factor)
+
+
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
                  early_stop: bool = True, settings: dict | None = None) -> dict:
@@ -213,10 +221,8 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     runs their own ``root``, e.g. data/study/<name>, never the tier records)."""
     import numba
 
-    from .scenes import collision
-    from .simulation import run_collision
-
     from .integrator import NumericalSettings
+    from .simulation import run_collision
 
     if threads:
         numba.set_num_threads(threads)
@@ -224,9 +230,7 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     t0 = time.perf_counter()
     try:
         ns = NumericalSettings(**(settings or {}))
-        scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
-                          anchor=sc.anchor, rotate_target=sc.rotate_target,
-                          rotate_projectile=sc.rotate_projectile, h_factor=ns.h_factor)
+        scene = scene_of(sc, tier, ns.h_factor)
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
                             early_stop=early_stop)
         rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
@@ -517,12 +521,27 @@ def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:
                 numba_threads=1)
 
 
+def decision_of(rec: dict, rule=None):
+    """(t, m1, wall) at which ``rule`` (default: the current DecisionRule) decides growth in
+    a full-length record, replayed from its history; the wall pro rata of simulated time
+    (steps cost about the same).  None when the rule never decides or the record cannot
+    tell (early-stopped, or older than the tight-link history)."""
+    from .simulation import DecisionRule
+    h = rec.get("history", {})
+    if rec.get("early_stop", True) or "m1_tight" not in h:
+        return None
+    i = (rule or DecisionRule()).decide(h, rec["E_init"], rec["m_t"])
+    if i is None:
+        return None
+    t = h["t"][i]
+    return t, h["m1"][i], rec["wall_s"] * t / rec["t_stop"]
+
+
 def expected_wall(rec: dict) -> float:
-    """Wall time of a run with early stop: a full-length record's wall up to its growth
-    decision when it has one (and did not fragment), else its measured wall."""
-    if rec.get("growth") and rec.get("wall_s_decided") is not None:
-        return float(rec["wall_s_decided"])
-    return float(rec.get("wall_s") or 0.0)
+    """Wall time of a run with early stop: a full-length growth record's wall up to the
+    current rule's decision, else its measured wall."""
+    d = decision_of(rec) if rec.get("growth") else None
+    return float(d[2]) if d else float(rec.get("wall_s") or 0.0)
 
 
 def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
@@ -537,15 +556,13 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
     rows = []
     for tier in ([tiers] if isinstance(tiers, str) else tiers):
         for sc, r in sorted(load_records(tier, root).items(), key=lambda t: t[0].name):
-            h = r.get("history", {})
-            if r.get("status") != "ok" or r.get("early_stop", True) or "m1_tight" not in h:
+            if (r.get("status") != "ok" or r.get("early_stop", True)
+                    or "m1_tight" not in r.get("history", {})):
                 continue
-            i = rule.decide(h, r["E_init"], r["m_t"])
-            dec = i is not None
-            t_dec = h["t"][i] if dec else None
-            dm = abs(h["m1"][i] - r["m1"]) / r["m1"] if dec else None
-            # wall to the decision, pro rata of simulated time (steps cost about the same)
-            w_dec = r["wall_s"] * t_dec / r["t_stop"] if dec else None
+            d = decision_of(r, rule)
+            dec = d is not None
+            t_dec, w_dec = (d[0], d[2]) if dec else (None, None)
+            dm = abs(d[1] - r["m1"]) / r["m1"] if dec else None
             rows.append(dict(tier=tier_name(tier), name=sc.name, phi=sc.phi,
                              R_t_cm=sc.R_t * 100, R_p_cm=sc.R_p * 100, v=sc.v,
                              growth=bool(r["growth"]), stop_reason=r["stop_reason"],
@@ -675,7 +692,6 @@ def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None 
     """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
     renders; reuses an existing file, or returns None when it is missing and ``simulate``
     is False."""
-    from .scenes import collision
     from .simulation import run_collision
     path = snapshot_path(sc, tier, root)
     if path.exists():
@@ -683,18 +699,14 @@ def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None 
     if not simulate:
         return None
     tmp = path.with_name(path.stem + ".partial.h5")
-    scene = collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
-                      anchor=sc.anchor, rotate_target=sc.rotate_target,
-                      rotate_projectile=sc.rotate_projectile)
-    rec = run_collision(scene, t_end=t_end, stop_on_fragmentation=False, snapshot_path=tmp,
-                        progress=False)
+    rec = run_collision(scene_of(sc, tier), t_end=t_end, stop_on_fragmentation=False,
+                        snapshot_path=tmp, progress=False)
     io.write_json_atomic(path.with_suffix(".json"),
                          {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
     os.replace(tmp, path)
     tmp.with_suffix(".xdmf").unlink(missing_ok=True)
     io.reindex_snapshot(path)
     return path
-
 
 
 # ------------------------------------------------------------------- convergence ---

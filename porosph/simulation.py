@@ -71,19 +71,26 @@ class DecisionRule:
         """Both conditions at one check."""
         return e_kin_cm < self.kinetic_fraction * e_init and m1_tight > m_t * (1.0 + 1e-9)
 
+    def step(self, since, t: float, e_kin_cm: float, e_init: float, m1_tight: float,
+             m_t: float):
+        """One check: returns (start of the current quiet stretch or None, decided?)."""
+        if self.quiet(e_kin_cm, e_init, m1_tight, m_t):
+            since = t if since is None else since
+        else:
+            since = None
+        return since, since is not None and t - since >= self.hold - 1e-9
+
     def decide(self, history: dict, e_init: float, m_t: float):
         """Index of the check at which this rule decides growth in a run's history (the
-        same logic as run_collision), or None: lets a full-length record validate any
+        same steps as run_collision), or None: lets a full-length record validate any
         rule after the fact."""
         since = None
         for i, t in enumerate(history["t"]):
             if history["m1"][i] < m_t * (1.0 - 1e-9):
                 return None  # fragmented first
-            if self.quiet(history["E_kin_cm"][i], e_init, history["m1_tight"][i], m_t):
-                since = t if since is None else since
-            else:
-                since = None
-            if since is not None and t - since >= self.hold - 1e-9:
+            since, done = self.step(since, t, history["E_kin_cm"][i], e_init,
+                                    history["m1_tight"][i], m_t)
+            if done:
                 return i
         return None
 
@@ -183,13 +190,9 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                 if stop_on_fragmentation and masses[0] < m_t * (1.0 - 1e-9):
                     stop_reason = "fragmented"
                     break
-                if rule.quiet(history["E_kin_cm"][-1], scene.e_init,
-                              history["m1_tight"][-1], m_t):
-                    quiet_since = integ.t if quiet_since is None else quiet_since
-                else:
-                    quiet_since = None
-                if (decided["t"] is None and quiet_since is not None
-                        and integ.t - quiet_since >= rule.hold - 1e-9):
+                quiet_since, done = rule.step(quiet_since, integ.t, history["E_kin_cm"][-1],
+                                              scene.e_init, history["m1_tight"][-1], m_t)
+                if decided["t"] is None and done:
                     decided.update(t=integ.t, m1=float(masses[0]),
                                    wall_s=time.perf_counter() - wall0)
                     if early_stop:
