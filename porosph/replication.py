@@ -59,6 +59,7 @@ class Scenario:
     anchor: str = "corner"
     rotate_target: float = 0.0
     rotate_projectile: float = 0.0
+    jitter: float = 0.0
 
     @property
     def config(self):
@@ -207,7 +208,8 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
     from .scenes import collision
     return collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
                      anchor=sc.anchor, rotate_target=sc.rotate_target,
-                     rotate_projectile=sc.rotate_projectile, h_factor=h_factor)
+                     rotate_projectile=sc.rotate_projectile, h_factor=h_factor,
+                     jitter=sc.jitter)
 
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
@@ -306,11 +308,12 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
                      bracket: Bracket | None = None, max_runs: int = 12,
                      threads: int | None = None, progress: bool = False,
-                     v_max: float = 30.0) -> dict:
+                     v_max: float = 30.0, **lattice) -> dict:
     """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
     (default: the published one; one-sided brackets are widened by factors of 1.5, never
     beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
-    about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max)."""
+    about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max).
+    ``lattice``: Scenario fields of the lattice study (lattice, anchor, rotate_*, jitter)."""
     phi, R_t, R_p = config
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
@@ -318,7 +321,7 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     runs = []
 
     def outcome(v):
-        sc = Scenario(phi, R_t, R_p, round(v, 4))
+        sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
         path = record_path(sc, tier, root)
         rec = io.read_json(path) if path.exists() else run_scenario(sc, tier, root, threads)
         if rec.get("status") != "ok":
@@ -389,7 +392,8 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
                             wall_s=rec.get("wall_s") if rec else None,
                             status=rec.get("status") if rec else "missing"))
     for r in recs:  # table rows and extra (bisection) runs of a configuration: our bracket
-        if recs[r].get("status") == "ok" and r.lattice == "cubic" and r.anchor == "corner":
+        if (recs[r].get("status") == "ok" and r.lattice == "cubic" and r.anchor == "corner"
+                and not r.jitter and not r.rotate_target and not r.rotate_projectile):
             ours_by_conf[r.config].add((r.v, bool(recs[r]["growth"])))
     conf_out = []
     for c, pb in pub_b.items():
