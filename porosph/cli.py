@@ -20,6 +20,8 @@ def _add_run(sub):
     p.add_argument("--lattice", default="cubic", help="cubic | hcp (default cubic)")
     p.add_argument("--anchor", default="corner",
                    help="corner (paper's counts) | centred (mirror-symmetric) (default corner)")
+    p.add_argument("--geometry", default="3d",
+                   help="3d | axisym (rings in (r, z), porosph.axisym; default 3d)")
     p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG")
     p.add_argument("--rotate-projectile", type=float, default=0.0, metavar="DEG")
     p.add_argument("--t-end", type=float, default=1.0, help="physical end time [s] (default 1)")
@@ -68,7 +70,8 @@ def cmd_run(args) -> int:
     scene = collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
                       args.spacing_mm / 1000.0, lattice=args.lattice, anchor=args.anchor,
                       rotate_target=args.rotate_target,
-                      rotate_projectile=args.rotate_projectile, h_factor=settings.h_factor)
+                      rotate_projectile=args.rotate_projectile, h_factor=settings.h_factor,
+                      geometry=args.geometry)
     if args.dry_run:
         rec = dry_record(scene, settings)
     else:
@@ -97,7 +100,10 @@ def cmd_run(args) -> int:
 
 def _add_pipeline(sub):
     p = sub.add_parser("sweep", help="simulate table rows at a resolution tier (resumable)")
-    p.add_argument("--tier", default="ci", help="x4|x3|x2|x1.5|x1 or ci|book|paper")
+    p.add_argument("--tier", default="ci",
+                   help="x4|x3|x2|x1.5|x1 (3-D), a4..a0.5 (axisym) or ci|book|paper|axisym")
+    p.add_argument("--geometry", default=None,
+                   help="3d | axisym: the tier of the same spacing in that geometry")
     p.add_argument("--subset", default="all",
                    help="all | brackets | projectile_size | target_size | constant_ratio | "
                         "porosity")
@@ -114,6 +120,7 @@ def _add_pipeline(sub):
     p.set_defaults(func=cmd_sweep)
     c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
     c.add_argument("--tier", default="ci")
+    c.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     c.add_argument("--root", type=Path, default=None)
     c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
     c.set_defaults(func=cmd_compare)
@@ -137,6 +144,7 @@ def _add_pipeline(sub):
     b.add_argument("--rp", type=float, default=6.0)
     b.add_argument("--phi", type=float, default=0.35)
     b.add_argument("--tier", default="ci")
+    b.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
     b.add_argument("--root", type=Path, default=None)
     b.add_argument("--lo", type=float, default=None,
@@ -184,7 +192,7 @@ def cmd_check(args) -> int:
 def cmd_sweep(args) -> int:
     from . import replication as rp
     scen = rp.select(args.subset)
-    tier = rp.tier_name(args.tier)
+    tier = rp.tier_for(args.tier, args.geometry)
     if args.list:
         for s in scen:
             print(s.name)
@@ -200,7 +208,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_compare(args) -> int:
     from . import replication as rp
-    res = rp.compare(args.tier, root=args.root, out_dir=args.out)
+    res = rp.compare(rp.tier_for(args.tier, args.geometry), root=args.root, out_dir=args.out)
     print(rp.format_comparison(res))
     return 0
 
@@ -216,7 +224,8 @@ def cmd_bisect(args) -> int:
         pub = rp.published_brackets().get(conf) or rp.Bracket(None, None)
         start = rp.Bracket(args.lo if args.lo is not None else pub.v_grow,
                            args.hi if args.hi is not None else pub.v_frag)
-    res = rp.bisect_threshold(conf, args.tier, tol=args.tol, root=args.root, bracket=start)
+    res = rp.bisect_threshold(conf, rp.tier_for(args.tier, args.geometry), tol=args.tol,
+                              root=args.root, bracket=start)
     print(io.dumps(res))
     return 0
 

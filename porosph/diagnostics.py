@@ -45,12 +45,21 @@ def classify(m1: float, m2: float, m_t: float, m_p: float) -> dict:
                 neutral=bool(abs(m1 - m_t) <= tol and abs(m2 - m_p) <= tol))
 
 
-def bulk_kinetic_energy(labels, m, v):
-    """Sum over fragments of 1/2 M_f |V_f - V_cm|^2 (kinetic energy of bulk motion)."""
+def bulk_kinetic_energy(labels, m, v, on_axis=None):
+    """Sum over fragments of 1/2 M_f |V_f - V_cm|^2 (kinetic energy of bulk motion).
+
+    Axisymmetric rings (``on_axis``: per particle, True where the ring touches the axis):
+    a fragment that contains the axis moves only along it; a ring fragment off the axis
+    stands for pieces flying radially apart, so its mean radial speed counts as bulk
+    motion (in 3-D such a ring breaks into fragments).  Totals have no radial part."""
     nf = labels.max() + 1
     M = np.bincount(labels, weights=m, minlength=nf)
     P = np.stack([np.bincount(labels, weights=m * v[:, k], minlength=nf) for k in range(3)], 1)
     vcm = P.sum(axis=0) / M.sum()
+    if on_axis is not None:
+        vcm[:2] = 0.0
+        touches = np.bincount(labels, weights=on_axis.astype(float), minlength=nf) > 0
+        P[touches, 0] = 0.0
     V = P / M[:, None] - vcm
     return 0.5 * float((M * (V * V).sum(axis=1)).sum())
 
@@ -74,12 +83,13 @@ def filling_factor_histograms(labels, m, rho, bins=None, rho_s: float = RHO_S,
     return dict(bins=np.asarray(bins).tolist(), number=number.tolist(), mass=mass.tolist())
 
 
-def energy_budget(P, rho_s: float = RHO_S) -> dict:
+def energy_budget(P, rho_s: float = RHO_S, axisym: bool = False) -> dict:
     """Totals [J]: kinetic (lab), kinetic of the centre of mass, stored elastic, stress work,
-    artificial-viscosity heat, and plastic work = stress work - stored elastic."""
+    artificial-viscosity heat, and plastic work = stress work - stored elastic.
+    ``axisym``: P holds rings (porosph.axisym); the centre of mass moves along the axis."""
     m = P.m
     ekin = 0.5 * float((m * (P.v * P.v).sum(axis=1)).sum())
-    mom = (m[:, None] * P.v).sum(axis=0)
+    mom = momentum(P, axisym)[0]
     ecm = 0.5 * float((mom * mom).sum() / m.sum())
     mu = SHEAR_TO_BULK * P.k_ref
     e_el = float((m * elastic_energy_density(P.rho, P.rho_ref, P.k_ref, P.s, mu)).sum())
@@ -90,15 +100,18 @@ def energy_budget(P, rho_s: float = RHO_S) -> dict:
                 n_invalid_reference=int((P.rho_ref <= 0).sum()))
 
 
-def momentum(P):
-    """Linear and angular momentum (about the origin) totals."""
+def momentum(P, axisym: bool = False):
+    """Linear and angular momentum (about the origin) totals.  For rings (``axisym``) the
+    radial momenta cancel around each ring and the angular momentum is zero."""
     lin = (P.m[:, None] * P.v).sum(axis=0)
+    if axisym:
+        return np.array([0.0, 0.0, lin[2]]), np.zeros(3)
     ang = (P.m[:, None] * np.cross(P.x, P.v)).sum(axis=0)
     return lin, ang
 
 
 def analyse(P, m_t: float, m_p: float, e_init: float, link: float,
-            rho_s: float = RHO_S) -> dict:
+            rho_s: float = RHO_S, axisym: bool = False) -> dict:
     """Full outcome of a collision state: fragment masses, classification, E_diss,
     filling factor of the largest fragment and the fragments' phi histograms."""
     labels = fragments(P.x, link)
@@ -109,7 +122,8 @@ def analyse(P, m_t: float, m_p: float, e_init: float, link: float,
     largest = ranked == 0
     out = dict(m1=m1, m2=m2, m_rest=float(masses[2:].sum()), n_fragments=int(len(masses)),
                phi_largest=float(phi[largest].mean()),
-               E_bulk=bulk_kinetic_energy(ranked, P.m, P.v))
+               E_bulk=bulk_kinetic_energy(ranked, P.m, P.v,
+                                          P.x[:, 0] < 0.5 * link if axisym else None))
     out["E_diss"] = e_init - out["E_bulk"]
     out.update(classify(m1, m2, m_t, m_p))
     out["phi_histograms"] = filling_factor_histograms(ranked, P.m, P.rho, rho_s=rho_s)

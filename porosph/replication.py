@@ -25,9 +25,12 @@ from . import io
 PHYSICS_VERSION = 2
 
 PAPER_SPACING_MM = 2.6
-#: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm.
-TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0}
-TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1"}
+#: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm:
+#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.axisym; rings in (r, z)).
+TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
+         "a4": 4.0, "a3": 3.0, "a2": 2.0, "a1.5": 1.5, "a1": 1.0, "a0.5": 0.5}
+TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1", "axisym": "a1"}
+GEOMETRIES = {"3d": "x", "axisym": "a"}
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHED = ROOT / "data" / "published"
@@ -40,6 +43,21 @@ def tier_name(tier: str) -> str:
         raise ValueError(f"tier={tier!r} is unknown; valid: {sorted(TIERS)} or aliases "
                          f"{sorted(TIER_ALIASES)}")
     return t
+
+
+def tier_geometry(tier: str) -> str:
+    """'3d' or 'axisym' (tiers a<k>)."""
+    return "axisym" if tier_name(tier).startswith("a") else "3d"
+
+
+def tier_for(tier: str, geometry: str | None = None) -> str:
+    """The tier of the same spacing in another geometry ('x4', 'axisym' -> 'a4')."""
+    t = tier_name(tier)
+    if geometry is None:
+        return t
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry={geometry!r} is unknown; valid: {sorted(GEOMETRIES)}")
+    return tier_name(GEOMETRIES[geometry] + t[1:])
 
 
 def tier_spacing(tier: str) -> float:
@@ -209,7 +227,7 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
     return collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
                      anchor=sc.anchor, rotate_target=sc.rotate_target,
                      rotate_projectile=sc.rotate_projectile, h_factor=h_factor,
-                     jitter=sc.jitter)
+                     jitter=sc.jitter, geometry=tier_geometry(tier))
 
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
@@ -433,7 +451,8 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     simulated = [r for r in row_out if r["agree"] is not None]
     distinct = {(r["phi"], r["R_t_cm"], r["R_p_cm"], r["v_ms"]): r for r in simulated}
     both = [c for c in conf_out if c["inside_published_bracket"] is not None]
-    summary = dict(tier=tier, spacing_mm=TIERS[tier] * PAPER_SPACING_MM,
+    summary = dict(tier=tier, geometry=tier_geometry(tier),
+                   spacing_mm=TIERS[tier] * PAPER_SPACING_MM,
                    physics_version=physics_version, rows=len(row_out),
                    rows_simulated=len(simulated),
                    rows_agree=sum(r["agree"] for r in simulated),

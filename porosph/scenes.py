@@ -23,6 +23,7 @@ from .material import RHO_S, bulk_modulus, check_filling_factor
 from .particles import PROJECTILE, TARGET, Particles
 
 LATTICES = ("cubic", "hcp")
+GEOMETRIES = ("3d", "axisym")
 ANCHORS = ("corner", "centred")
 MIN_ACROSS = 3  # the projectile must be at least this many spacings across (its diameter)
 
@@ -76,6 +77,32 @@ def lattice_sphere(radius: float, spacing: float, lattice: str = "cubic",
     return np.ascontiguousarray(_keep_sphere(g, R))
 
 
+def ring_section(radius: float, spacing: float, anchor: str = "corner", jitter: float = 0.0,
+                 seed: int = 0) -> np.ndarray:
+    """Meridional section of a sphere for the axisymmetric solver: points (N, 3) = (r, 0, z)
+    of a square lattice with rows r = (k + 1/2) Delta (no node on the axis) and columns
+    z = -R + j Delta (``corner``, the 3-D corner lattice's planes) or (j + 1/2) Delta
+    (``centred``).  Each point is a ring of volume 2 pi r Delta^2."""
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor={anchor!r} is unknown; valid: {list(ANCHORS)}")
+    if not (0.0 <= jitter < 0.5):
+        raise ValueError(f"jitter={jitter} is outside [0, 0.5) (fraction of the spacing)")
+    R, d = float(radius), float(spacing)
+    r = d * (np.arange(int(np.ceil(R / d)) + 1) + 0.5)
+    if anchor == "corner":
+        z = -R + d * np.arange(int(np.floor(2.0 * R / d + 1e-9)) + 1)
+    else:
+        k = int(np.ceil(R / d)) + 1
+        z = d * (np.arange(-k, k) + 0.5)
+    rr, zz = np.meshgrid(r, z, indexing="ij")
+    g = np.stack([rr.ravel(), np.zeros(rr.size), zz.ravel()], axis=-1)
+    if jitter:
+        rng = np.random.default_rng(seed)
+        g[:, 0] += jitter * d * rng.uniform(-1, 1, len(g))
+        g[:, 2] += jitter * d * rng.uniform(-1, 1, len(g))
+    return np.ascontiguousarray(_keep_sphere(g, R))
+
+
 @dataclass
 class CollisionScene:
     """A head-on collision: target at rest at the origin, projectile moving along +z."""
@@ -91,6 +118,7 @@ class CollisionScene:
     n_t: int
     n_p: int
     params: dict = field(default_factory=dict)
+    geometry: str = "3d"
 
     @property
     def e_init(self) -> float:
@@ -119,14 +147,27 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
               lattice: str = "cubic", anchor: str = "corner",
               rotate_target: float = 0.0, rotate_projectile: float = 0.0,
               h_factor: float = 1.2, jitter: float = 0.0, seed: int = 0,
-              rho_s: float = RHO_S) -> CollisionScene:
+              rho_s: float = RHO_S, geometry: str = "3d") -> CollisionScene:
     """Build the head-on collision of two homogeneous spheres of filling factor ``phi``.
 
     The projectile starts just outside kernel reach: the axial gap between the two lattices
-    is the kernel support 2h plus 1 % of a spacing, so no pair interacts at t = 0."""
+    is the kernel support 2h plus 1 % of a spacing, so no pair interacts at t = 0.
+    ``geometry='axisym'``: rings in the (r, z) half-plane (:func:`ring_section`, ring
+    masses; for porosph.axisym), only the cubic lattice, unrotated."""
     validate_collision(R_t, R_p, phi, v, spacing)
-    xt = lattice_sphere(R_t, spacing, lattice, anchor, rotate_target, jitter, seed)
-    xp = lattice_sphere(R_p, spacing, lattice, anchor, rotate_projectile, jitter, seed + 1)
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry={geometry!r} is unknown; valid: {list(GEOMETRIES)}")
+    axisym = geometry == "axisym"
+    if axisym:
+        if lattice != "cubic" or rotate_target or rotate_projectile:
+            raise ValueError("geometry='axisym' takes lattice='cubic' unrotated "
+                             f"(got lattice={lattice!r}, rotations {rotate_target}, "
+                             f"{rotate_projectile})")
+        xt = ring_section(R_t, spacing, anchor, jitter, seed)
+        xp = ring_section(R_p, spacing, anchor, jitter, seed + 1)
+    else:
+        xt = lattice_sphere(R_t, spacing, lattice, anchor, rotate_target, jitter, seed)
+        xp = lattice_sphere(R_p, spacing, lattice, anchor, rotate_projectile, jitter, seed + 1)
     h = h_factor * spacing
     gap = SUPPORT * h + 0.01 * spacing
     shift = xt[:, 2].min() - xp[:, 2].max() - gap
@@ -134,17 +175,26 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     x = np.concatenate([xt, xp])
     n_t, n_p = len(xt), len(xp)
     rho0 = phi * rho_s
-    mass = rho0 * spacing ** 3
+    if axisym:
+        mass = rho0 * spacing ** 2 * 2.0 * np.pi * x[:, 0]  # ring masses
+    else:
+        mass = np.full(len(x), rho0 * spacing ** 3)
     vel = np.zeros_like(x)
     vel[n_t:, 2] = v
     body = np.concatenate([np.full(n_t, TARGET), np.full(n_p, PROJECTILE)])
-    P = Particles.create(x, vel, np.full(len(x), mass), np.full(len(x), rho0),
+    P = Particles.create(x, vel, mass, np.full(len(x), rho0),
                          np.full(len(x), float(bulk_modulus(phi))), body)
     params = dict(R_t=R_t, R_p=R_p, phi=phi, v=v, spacing=spacing, lattice=lattice,
                   anchor=anchor, rotate_target=rotate_target,
                   rotate_projectile=rotate_projectile, jitter=jitter, seed=seed)
-    return CollisionScene(P, spacing, R_t, R_p, phi, v, n_t * mass, n_p * mass, n_t, n_p,
-                          params)
+    if axisym:
+        params["geometry"] = geometry
+    if axisym:
+        m_t, m_p = float(mass[:n_t].sum()), float(mass[n_t:].sum())
+    else:
+        m_t, m_p = n_t * mass[0], n_p * mass[0]
+    return CollisionScene(P, spacing, R_t, R_p, phi, v, float(m_t), float(m_p), n_t, n_p,
+                          params, geometry)
 
 
 def block(shape, spacing, phi, rho_s: float = RHO_S) -> Particles:

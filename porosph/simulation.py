@@ -35,6 +35,8 @@ def record_stem(params: dict) -> str:
         extra.append(f"rp{params['rotate_projectile']:g}")
     if params.get("jitter"):
         extra.append(f"j{params['jitter']:g}")
+    if params.get("geometry", "3d") != "3d":
+        extra.append(params["geometry"])
     return "_".join([s, f"d{params['spacing'] * 1000:g}mm"] + extra)
 
 
@@ -127,11 +129,16 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     rule = rule or DecisionRule()
     rec = dry_record(scene, settings)
     wall0 = time.perf_counter()
-    integ = Integrator(scene.particles, scene.spacing, settings)
+    axisym = scene.geometry == "axisym"
+    if axisym:
+        from .axisym import AxisymIntegrator
+        integ = AxisymIntegrator(scene.particles, scene.spacing, settings)
+    else:
+        integ = Integrator(scene.particles, scene.spacing, settings)
     link = link_factor * SUPPORT * integ.h
     tight = rule.tight_link * scene.spacing
-    e0 = dg.energy_budget(integ.P)["total"]
-    lin0, ang0 = dg.momentum(integ.P)
+    e0 = dg.energy_budget(integ.P, axisym=axisym)["total"]
+    lin0, ang0 = dg.momentum(integ.P, axisym=axisym)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
     history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_elastic",
@@ -152,7 +159,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         P = integ.P
         labels = dg.fragments(P.x, link)
         masses, ranked = dg.fragment_masses(labels, P.m)
-        eb = dg.energy_budget(P)
+        eb = dg.energy_budget(P, axisym=axisym)
         history["t"].append(integ.t)
         history["m1"].append(float(masses[0]))
         history["m2"].append(float(masses[1]) if len(masses) > 1 else 0.0)
@@ -207,7 +214,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     P = integ.P
     finite = bool(np.isfinite(P.x).all() and np.isfinite(P.v).all())
     if finite:
-        out, ranked = dg.analyse(P, scene.m_t, scene.m_p, scene.e_init, link)
+        out, ranked = dg.analyse(P, scene.m_t, scene.m_p, scene.e_init, link, axisym=axisym)
         if writer and writer.last_step != integ.steps:
             writer.write(integ.steps, integ.t, P, integ.p, ranked, integ.rho_s)
     else:
@@ -215,8 +222,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         stop_reason = "nan"
     if writer:
         writer.close()
-    eb = dg.energy_budget(P) if finite else {}
-    lin, ang = dg.momentum(P)
+    eb = dg.energy_budget(P, axisym=axisym) if finite else {}
+    lin, ang = dg.momentum(P, axisym=axisym)
     rec.update(out)
     rec.update(
         simulated=True, steps=integ.steps, t_stop=integ.t, stop_reason=stop_reason,
