@@ -10,4 +10,5 @@ chapters:
   - file: chapters/numerical_tests
   - file: chapters/fidelity
   - file: chapters/performance
+  - file: chapters/fast_mode
   - file: chapters/summary

@@ -119,7 +119,8 @@ def _add_pipeline(sub):
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     p.set_defaults(func=cmd_sweep)
     c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
-    c.add_argument("--tier", default="ci")
+    c.add_argument("--tier", default=["ci"], nargs="+",
+                   help="one tier, or several (e.g. x4 a4 a1) for a side-by-side table")
     c.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     c.add_argument("--root", type=Path, default=None)
     c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
@@ -208,7 +209,11 @@ def cmd_sweep(args) -> int:
 
 def cmd_compare(args) -> int:
     from . import replication as rp
-    res = rp.compare(rp.tier_for(args.tier, args.geometry), root=args.root, out_dir=args.out)
+    tiers = [rp.tier_for(t, args.geometry) for t in args.tier]
+    if len(tiers) > 1:
+        print(rp.format_side_by_side([rp.compare(t, root=args.root) for t in tiers]))
+        return 0
+    res = rp.compare(tiers[0], root=args.root, out_dir=args.out)
     print(rp.format_comparison(res))
     return 0
 

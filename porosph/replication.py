@@ -513,6 +513,30 @@ def format_comparison(res: dict) -> str:
     return "\n".join(lines)
 
 
+def format_side_by_side(results: list) -> str:
+    """Several tiers (3-D and axisymmetric) in one table: agreement per tier, then every
+    configuration's published bracket beside each tier's."""
+    head = [f"{r['summary']['tier']} ({r['summary']['geometry']}, "
+            f"{r['summary']['spacing_mm']:.2f} mm)" for r in results]
+    lines = ["tier: distinct runs agreeing with the paper / simulated; thresholds inside the "
+             "published bracket / bracketed"]
+    for h, r in zip(head, results):
+        s = r["summary"]
+        lines.append(f"  {h}: {s['distinct_agree']}/{s['distinct_simulated']}; "
+                     f"{s['configs_inside_bracket']}/{s['configs_with_both']}")
+    tiers = [r["summary"]["tier"] for r in results]
+    lines.append("configuration".ljust(16) + "published".rjust(15)
+                 + "".join(t.rjust(22) for t in tiers))
+    by = [{(c["phi"], c["R_t_cm"], c["R_p_cm"]): c for c in r["configs"]} for r in results]
+    for key, c in by[0].items():
+        if not any(b[key]["ours"] for b in by):
+            continue
+        lines.append(f"{c['R_t_cm']:g}cm-{c['R_p_cm']:g}cm-{c['phi'] * 100:g}%".ljust(16)
+                     + c["published"].rjust(15)
+                     + "".join((b[key]["ours"] or "-").rjust(22) for b in by))
+    return "\n".join(lines)
+
+
 # ------------------------------------------------------------------------ CI check ---
 BASELINES = ROOT / "data" / "baselines"
 
@@ -527,6 +551,66 @@ def outcome_agreement(recs: dict, rows=None) -> dict:
     return dict(simulated=len(agree), agree=int(sum(agree.values())),
                 per_run={k: bool(v) for k, v in sorted(agree.items())},
                 outcomes={s.name: g for s, g in sorted(ok.items(), key=lambda t: t[0].name)})
+
+
+def lattice_bracket(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
+                    jitter: float = 0.0) -> Bracket:
+    """Our bracket of a configuration from the records of one (unrotated) lattice."""
+    return bracket_of([(s.v, bool(r["growth"])) for s, r in recs.items()
+                       if s.config == config and r.get("status") == "ok"
+                       and s.lattice == lattice and s.anchor == anchor and s.jitter == jitter
+                       and not s.rotate_target and not s.rotate_projectile])
+
+
+
+def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None) -> dict:
+    """Validate one tier against another (the axisymmetric against the 3-D one at the same
+    spacing): outcome of every scenario simulated in both, largest-fragment masses, and the
+    thresholds of configurations bracketed in both.  Returns dict(rows, configs, summary)."""
+    ra, rb = load_records(tier_a, root), load_records(tier_b, root)
+    rows = []
+    for sc in sorted(set(ra) & set(rb), key=lambda s: (s.config, s.v)):
+        a, b = ra[sc], rb[sc]
+        if a.get("status") != "ok" or b.get("status") != "ok":
+            continue
+        if sc.lattice != "cubic" or sc.rotate_target or sc.rotate_projectile:
+            continue
+        rows.append(dict(name=sc.name, phi=sc.phi, R_t_cm=sc.R_t * 100, R_p_cm=sc.R_p * 100,
+                         v_ms=sc.v, anchor=sc.anchor, growth_a=bool(a["growth"]),
+                         growth_b=bool(b["growth"]), agree=bool(a["growth"]) == bool(b["growth"]),
+                         m1_mt_a=a["m1"] / a["m_t"], m1_mt_b=b["m1"] / b["m_t"],
+                         phi_largest_a=a.get("phi_largest"), phi_largest_b=b.get("phi_largest"),
+                         wall_a=a.get("wall_s"), wall_b=b.get("wall_s")))
+    pub = published_brackets()
+    configs = []
+    for c in sorted({s.config for s in ra} & {s.config for s in rb}):
+        ba, bb = lattice_bracket(ra, c), lattice_bracket(rb, c)
+        pb = pub.get(c)
+        within = None
+        if ba.v_th is not None and bb.v_th is not None and pb is not None and pb.err:
+            within = abs(ba.v_th - bb.v_th) <= 2 * pb.err  # one published bracket width
+        configs.append(dict(phi=c[0], R_t_cm=c[1] * 100, R_p_cm=c[2] * 100,
+                            a=ba.describe() if (ba.v_grow or ba.v_frag) else "",
+                            b=bb.describe() if (bb.v_grow or bb.v_frag) else "",
+                            v_th_a=ba.v_th, v_th_b=bb.v_th,
+                            delta=(ba.v_th - bb.v_th) if ba.v_th and bb.v_th else None,
+                            published=pb.describe() if pb else "",
+                            within_published_width=within))
+    both = [c for c in configs if c["within_published_width"] is not None]
+    table = {r["scenario"].name for r in published_runs()}
+    for r in rows:
+        r["table_row"] = r["name"] in table and r["anchor"] == "corner"
+    tab = [r for r in rows if r["table_row"]]
+    summary = dict(tier_a=tier_name(tier_a), tier_b=tier_name(tier_b), rows=len(rows),
+                   agree=sum(r["agree"] for r in rows), table_rows=len(tab),
+                   table_agree=sum(r["agree"] for r in tab),
+                   growth_a_frag_b=sum(r["growth_a"] and not r["growth_b"] for r in rows),
+                   frag_a_growth_b=sum(r["growth_b"] and not r["growth_a"] for r in rows),
+                   configs_both=len(both),
+                   configs_within=sum(c["within_published_width"] for c in both),
+                   wall_a=float(sum(r["wall_a"] or 0 for r in rows)),
+                   wall_b=float(sum(r["wall_b"] or 0 for r in rows)))
+    return dict(rows=rows, configs=configs, summary=summary)
 
 
 def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:

@@ -32,6 +32,25 @@ def test_tiers():
     assert rp.tier_spacing("x1") == pytest.approx(0.0026)
     with pytest.raises(ValueError, match="tier"):
         rp.tier_name("x7")
+    assert rp.tier_for("ci", "axisym") == "a4" and rp.tier_for("a2", "3d") == "x2"
+    assert rp.tier_geometry("a0.5") == "axisym" and rp.tier_geometry("paper") == "3d"
+    assert rp.tier_spacing("a4") == rp.tier_spacing("x4")
+    with pytest.raises(ValueError, match="geometry"):
+        rp.tier_for("x4", "2d")
+
+
+def test_axisym_tier_records_and_geometry_agreement(tmp_path):
+    """The same scenarios through the 3-D and the axisymmetric tier: records in their own
+    directories, scenes of the right geometry, outcomes compared scenario by scenario."""
+    recs_a = rp.sweep(SMALL, "a4", root=tmp_path, workers=1, threads=1, progress=False)
+    assert all(r["params"]["geometry"] == "axisym" for r in recs_a.values())
+    assert rp.record_dir("a4", tmp_path).name == f"p{rp.PHYSICS_VERSION}"
+    assert rp.record_dir("a4", tmp_path).parent.name == "a4"
+    rp.sweep(SMALL, "x4", root=tmp_path, workers=1, threads=1, progress=False)
+    g = rp.geometry_agreement("a4", "x4", root=tmp_path)
+    assert g["summary"]["rows"] == 2 and g["summary"]["agree"] == 2
+    assert recs_a[SMALL[0]]["n_particles"] < rp.load_records("x4", tmp_path)[SMALL[0]][
+        "n_particles"] / 3
 
 
 def test_sweep_writes_atomic_records_and_skips_finished(tmp_path):
