@@ -83,15 +83,17 @@ def filling_factor_histograms(labels, m, rho, bins=None, rho_s: float = RHO_S,
     return dict(bins=np.asarray(bins).tolist(), number=number.tolist(), mass=mass.tolist())
 
 
-def energy_budget(P, rho_s: float = RHO_S, axisym: bool = False) -> dict:
+def energy_budget(P, rho_s: float = RHO_S, axisym: bool = False,
+                  shear_to_bulk: float = SHEAR_TO_BULK) -> dict:
     """Totals [J]: kinetic (lab), kinetic of the centre of mass, stored elastic, stress work,
     artificial-viscosity heat, and plastic work = stress work - stored elastic.
-    ``axisym``: P holds rings (porosph.axisym); the centre of mass moves along the axis."""
+    ``axisym``: P holds rings (porosph.axisym); the centre of mass moves along the axis.
+    ``shear_to_bulk``: mu/K of the material (a MaterialVariant's, for studies)."""
     m = P.m
     ekin = 0.5 * float((m * (P.v * P.v).sum(axis=1)).sum())
     mom = momentum(P, axisym)[0]
     ecm = 0.5 * float((mom * mom).sum() / m.sum())
-    mu = SHEAR_TO_BULK * P.k_ref
+    mu = shear_to_bulk * P.k_ref
     e_el = float((m * elastic_energy_density(P.rho, P.rho_ref, P.k_ref, P.s, mu)).sum())
     w_st = float((m * P.u_stress).sum())
     w_av = float((m * P.u_av).sum())

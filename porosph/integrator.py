@@ -20,7 +20,7 @@ import numpy as np
 
 from . import equations
 from .kernels import SUPPORT, kernel_id
-from .material import (RHO_S, SHEAR_TO_BULK, compressive_strength_nb,
+from .material import (RHO_S, MaterialVariant, compaction_strength_nb,
                        compressive_strength_slope_nb, eos_trial,
                        eos_update, j2_invariant, shear_strength_nb, von_mises_factor)
 from .neighbours import VerletList
@@ -52,30 +52,32 @@ class NumericalSettings:
 
 
 @nb.njit(cache=True, inline="always")
-def _signal_modulus(rho, p, k_ref, rho_s):
+def _signal_modulus(rho, p, k_ref, rho_s, sigma_factor):
     # Bulk stiffness for the signal speed: the elastic line's K, or, for a particle on the
     # compressive yield surface, its tangent phi Sigma'(phi) if larger (it is, close to
     # phi2).  Elastic particles never feel the yield surface's steep end.
     phi = rho / rho_s
-    if p < compressive_strength_nb(phi):
+    if p < compaction_strength_nb(phi, sigma_factor):
         return k_ref
     kp = phi * compressive_strength_slope_nb(phi)
     return k_ref if k_ref > kp else kp
 
 
 @nb.njit(parallel=True, cache=True)
-def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D):
+def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_factor,
+             shear_to_bulk):
     """Pressure and yielded deviator of a (predicted) state, reference state untouched;
     packs everything the pair loop reads about particle j into row j of D."""
     for i in nb.prange(rho.shape[0]):
         r = rho[i]
-        p = eos_trial(r, rho_ref[i], k_ref[i], rho_s)
+        p = eos_trial(r, rho_ref[i], k_ref[i], rho_s, sigma_factor)
         y = shear_strength_nb(r / rho_s)
         f = von_mises_factor(j2_invariant(s_in[i]), y)
         for q in range(6):
             s_out[i, q] = f * s_in[i, q]
-        mu[i] = SHEAR_TO_BULK * k_ref[i]
-        c = math.sqrt((_signal_modulus(r, p, k_ref[i], rho_s) + 4.0 / 3.0 * mu[i]) / r)
+        mu[i] = shear_to_bulk * k_ref[i]
+        c = math.sqrt((_signal_modulus(r, p, k_ref[i], rho_s, sigma_factor)
+                       + 4.0 / 3.0 * mu[i]) / r)
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
 
 
@@ -109,10 +111,11 @@ def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
 
 
 @nb.njit(parallel=True, cache=True)
-def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime):
+def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor):
     """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
     for i in nb.prange(rho.shape[0]):
-        p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s)
+        p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s,
+                                                           sigma_factor)
         y = shear_strength_nb(rho[i] / rho_s)
         f = von_mises_factor(j2_invariant(s[i]), y)
         if f < 1.0:
@@ -125,9 +128,10 @@ class Integrator:
 
     def __init__(self, particles: Particles, spacing: float,
                  settings: NumericalSettings | None = None, rho_s: float = RHO_S,
-                 pairs: str = "half"):
+                 pairs: str = "half", material: MaterialVariant | None = None):
         self.P = particles
         self.settings = settings or NumericalSettings()
+        self.material = material or MaterialVariant()
         self.h = self.settings.h_factor * float(spacing)
         self.kind = kernel_id(self.settings.kernel)
         self.rho_s = float(rho_s)
@@ -157,7 +161,8 @@ class Integrator:
         self.steps = 0
         self.dt = 0.0
         P = self.P
-        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime)
+        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
+                self.material.sigma_factor)
         self._maybe_rebuild()
         self._evaluate(P.v, P.rho, P.s)
 
@@ -174,7 +179,7 @@ class Integrator:
         """Rates at the current positions for the given (predicted) v, rho, S."""
         P, st = self.P, self.settings
         _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
-                 self._D)
+                 self._D, self.material.sigma_factor, self.material.shear_to_bulk)
         if self.pairs == "full":
             equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
                             self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
@@ -215,7 +220,8 @@ class Integrator:
         self._evaluate(self._v_p, self._rho_p, self._s_p)
         _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
               P.u_av, self.dua, half)
-        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime)
+        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
+                self.material.sigma_factor)
         self.t += dt
         self.steps += 1
         self.dt = dt

@@ -12,6 +12,7 @@ Equation numbers refer to the paper's LaTeX labels:
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
@@ -179,13 +180,48 @@ def _reference_for(rho, p, rho_ref_old, rho_s):
     return q * rho_s, line_modulus_nb(q)
 
 
+@nb.njit(cache=True, inline="always")
+def compaction_strength_nb(phi, sigma_factor):
+    """Sigma(phi) as the EOS uses it: the paper's (sigma_factor = 1) or, for the
+    hypothesis tests of the fidelity study only, scaled; inf disables compaction (the
+    paper's own test, Sect. porosity: 'we set the compressive strength to infinity')."""
+    if sigma_factor == 1.0:
+        return compressive_strength_nb(phi)
+    if math.isinf(sigma_factor):
+        return math.inf
+    return sigma_factor * compressive_strength_nb(phi)
+
+
+@dataclass(frozen=True)
+class MaterialVariant:
+    """Departures from the paper's material model, for hypothesis tests only (records of
+    a variant carry it and live under data/study/).  Defaults are the model every table
+    run uses.  sigma_factor scales the compressive strength in the EOS (inf: no compaction;
+    the shear strength keeps the paper's Y = sqrt(Sigma |T|)); shear_to_bulk is mu/K (the
+    paper does not state the shear modulus; 0.5 is the group code's choice)."""
+
+    sigma_factor: float = 1.0
+    shear_to_bulk: float = SHEAR_TO_BULK
+
+    def __post_init__(self):
+        if not (self.sigma_factor > 0):
+            raise ValueError(f"sigma_factor={self.sigma_factor} must be > 0 (inf allowed)")
+        if not (0.0 < self.shear_to_bulk <= 1.5):
+            raise ValueError(f"shear_to_bulk={self.shear_to_bulk} is outside (0, 1.5] "
+                             "(1.5: Poisson ratio 0)")
+
+    @property
+    def is_paper(self) -> bool:
+        return self == MaterialVariant()
+
+
 @nb.njit(cache=True)
-def eos_trial(rho, rho_ref, k_ref, rho_s):
+def eos_trial(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
     """Pressure of a state without moving its reference: the elastic trial clamped to
     [T(phi), Sigma(phi)].  Used for predicted (not yet committed) states."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
-    sigma = compressive_strength_nb(phi)
+    sigma = compaction_strength_nb(phi, sigma_factor)
     if p > sigma:
         return sigma
     t = tensile_strength_nb(phi)
@@ -195,7 +231,7 @@ def eos_trial(rho, rho_ref, k_ref, rho_s):
 
 
 @nb.njit(cache=True)
-def eos_update(rho, rho_ref, k_ref, rho_s):
+def eos_update(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
     """Committed EOS step.  Returns (p, rho_ref, k_ref, regime).
 
     Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
@@ -206,7 +242,7 @@ def eos_update(rho, rho_ref, k_ref, rho_s):
     version 1's fixed point diverged in tension below phi ~ 0.15)."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
-    sigma = compressive_strength_nb(phi)
+    sigma = compaction_strength_nb(phi, sigma_factor)
     if p > sigma:
         rr, kk = _reference_for(rho, sigma, rho_ref, rho_s)
         return sigma, rr, kk, PLASTIC_COMPRESSION

@@ -232,13 +232,15 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
-                 early_stop: bool = True, settings: dict | None = None) -> dict:
+                 early_stop: bool = True, settings: dict | None = None,
+                 material: dict | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
 
     ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
     every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
     ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
-    runs their own ``root``, e.g. data/study/<name>, never the tier records)."""
+    runs their own ``root``, e.g. data/study/<name>, never the tier records).
+    ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     import numba
 
     from .integrator import NumericalSettings
@@ -251,8 +253,9 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     try:
         ns = NumericalSettings(**(settings or {}))
         scene = scene_of(sc, tier, ns.h_factor)
+        from .material import MaterialVariant
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
-                            early_stop=early_stop)
+                            early_stop=early_stop, material=MaterialVariant(**(material or {})))
         rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
             else rec["stop_reason"]
     except Exception as e:  # recorded, and the sweep goes on
@@ -265,22 +268,24 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
 
 
 def _run_job(args):
-    sc, tier, root, threads, max_wall_s, early_stop, settings = args
+    sc, tier, root, threads, max_wall_s, early_stop, settings, material = args
     rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
-                       settings=settings)
+                       settings=settings, material=material)
     return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
 
 
 def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
           threads: int | None = None, scheduler: str | None = None,
           max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
-          early_stop: bool = True, settings: dict | None = None):
+          early_stop: bool = True, settings: dict | None = None,
+          material: dict | None = None):
     """Run every scenario without a finished record at ``tier``; returns the records.
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
     threads each (default: 1 per worker when several scenarios are pending, else all
     cores).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
-    a cluster ("local" starts a LocalCluster).  ``settings``: see run_scenario (studies)."""
+    a cluster ("local" starts a LocalCluster).  ``settings``, ``material``: see
+    run_scenario (studies)."""
     from tqdm.auto import tqdm
 
     tier = tier_name(tier)
@@ -292,7 +297,8 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:
         workers = max(1, ncores // threads)
-    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings) for s in todo]
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material)
+            for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
         if jobs and scheduler:

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import diagnostics as dg
 from .integrator import Integrator, NumericalSettings
+from .material import MaterialVariant
 from .io import SnapshotWriter, provenance
 from .kernels import SUPPORT
 from .scenes import CollisionScene
@@ -111,14 +112,16 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                   stop_on_fragmentation: bool = True, snapshot_path=None,
                   snapshot_interval: float | None = None, progress: bool = True,
                   max_wall_s: float | None = None, link_factor: float = 1.0,
-                  early_stop: bool = False, rule: DecisionRule | None = None) -> dict:
+                  early_stop: bool = False, rule: DecisionRule | None = None,
+                  material=None) -> dict:
     """Simulate a collision and return its result record (a JSON-able dict).
 
     Stops at ``t_end`` or, with ``stop_on_fragmentation``, as soon as the largest fragment
     is lighter than the initial target (the paper's rule: m1 < m_t).  Fragments are
     friends-of-friends groups with linking length ``link_factor`` x kernel support 2h.
     The growth decision of ``rule`` (:class:`DecisionRule`) is always evaluated and
-    recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there."""
+    recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there.
+    ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's)."""
     from tqdm.auto import tqdm
 
     settings = settings or NumericalSettings()
@@ -129,15 +132,17 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     rule = rule or DecisionRule()
     rec = dry_record(scene, settings)
     wall0 = time.perf_counter()
+    material = material or MaterialVariant()
     axisym = scene.geometry == "axisym"
     if axisym:
         from .axisym import AxisymIntegrator
-        integ = AxisymIntegrator(scene.particles, scene.spacing, settings)
+        integ = AxisymIntegrator(scene.particles, scene.spacing, settings, material=material)
     else:
-        integ = Integrator(scene.particles, scene.spacing, settings)
+        integ = Integrator(scene.particles, scene.spacing, settings, material=material)
     link = link_factor * SUPPORT * integ.h
     tight = rule.tight_link * scene.spacing
-    e0 = dg.energy_budget(integ.P, axisym=axisym)["total"]
+    e0 = dg.energy_budget(integ.P, axisym=axisym,
+                          shear_to_bulk=material.shear_to_bulk)["total"]
     lin0, ang0 = dg.momentum(integ.P, axisym=axisym)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
@@ -159,7 +164,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         P = integ.P
         labels = dg.fragments(P.x, link)
         masses, ranked = dg.fragment_masses(labels, P.m)
-        eb = dg.energy_budget(P, axisym=axisym)
+        eb = dg.energy_budget(P, axisym=axisym, shear_to_bulk=material.shear_to_bulk)
         history["t"].append(integ.t)
         history["m1"].append(float(masses[0]))
         history["m2"].append(float(masses[1]) if len(masses) > 1 else 0.0)
@@ -222,7 +227,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         stop_reason = "nan"
     if writer:
         writer.close()
-    eb = dg.energy_budget(P, axisym=axisym) if finite else {}
+    eb = (dg.energy_budget(P, axisym=axisym, shear_to_bulk=material.shear_to_bulk)
+          if finite else {})
     lin, ang = dg.momentum(P, axisym=axisym)
     rec.update(out)
     rec.update(
@@ -239,4 +245,6 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history=history, snapshot=str(snapshot_path) if snapshot_path else None,
         early_stop=bool(early_stop), decision_rule=asdict(rule), t_decided=decided["t"],
         m1_decided=decided["m1"], wall_s_decided=decided["wall_s"])
+    if not material.is_paper:
+        rec["material"] = asdict(material)
     return rec

@@ -190,3 +190,25 @@ def test_reference_rule_is_the_paper_implicit_form():
         implicit = brentq(lambda q: max(M.bulk_modulus(q), M.K_MIN) * (phi / q - 1.0) - p,
                           min(phi, start), max(phi, start), xtol=1e-15)
         assert rr / rs == pytest.approx(implicit, rel=1e-10)
+
+
+def test_material_variant_for_hypothesis_tests():
+    """sigma_factor = inf disables compaction (the paper's own test), a finite factor
+    scales Sigma; the default is the paper's model; bad values name the parameter."""
+    from porosph.material import (MaterialVariant, bulk_modulus, compressive_strength,
+                                  eos_update)
+    assert MaterialVariant().is_paper
+    with pytest.raises(ValueError, match="sigma_factor"):
+        MaterialVariant(sigma_factor=0.0)
+    with pytest.raises(ValueError, match="shear_to_bulk"):
+        MaterialVariant(shear_to_bulk=2.0)
+    rho_s, phi = 2000.0, 0.35
+    rho0 = phi * rho_s
+    k = float(bulk_modulus(phi))
+    rho = rho0 * 1.05  # elastic trial p = 0.05 K = 6.7 kPa >> Sigma(0.35) = 260 Pa
+    p, r_ref, _, reg = eos_update(rho, rho0, k, rho_s)
+    assert reg == 1 and p == pytest.approx(compressive_strength(rho / rho_s))
+    p, r_ref, _, reg = eos_update(rho, rho0, k, rho_s, np.inf)
+    assert reg == 0 and r_ref == rho0 and p == pytest.approx(0.05 * k)
+    p, _, _, reg = eos_update(rho, rho0, k, rho_s, 10.0)
+    assert reg == 1 and p == pytest.approx(10 * compressive_strength(rho / rho_s))
