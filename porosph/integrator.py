@@ -197,6 +197,11 @@ class Integrator:
                              st.beta, self._buf, self.acc, self.drho, self.ds, self.dus,
                              self.dua, self.vsig)
 
+    def state(self):
+        """(particles, pressures) of the whole body, for analysis and snapshots (symmetry
+        solvers rebuild it from the simulated part)."""
+        return self.P, self.p
+
     def timestep(self) -> float:
         st = self.settings
         dt = st.cfl * self.h / float(self.vsig.max())

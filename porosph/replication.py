@@ -26,11 +26,13 @@ PHYSICS_VERSION = 2
 
 PAPER_SPACING_MM = 2.6
 #: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm:
-#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.axisym; rings in (r, z)).
+#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.axisym; rings in (r, z)),
+#: q<k> the quarter-symmetry 3-D runs of the axis-centred lattice (porosph.symmetry).
 TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
-         "a4": 4.0, "a3": 3.0, "a2": 2.0, "a1.5": 1.5, "a1": 1.0, "a0.5": 0.5}
+         "a4": 4.0, "a3": 3.0, "a2": 2.0, "a1.5": 1.5, "a1": 1.0, "a0.5": 0.5,
+         "q4": 4.0, "q3": 3.0, "q2": 2.0, "q1.5": 1.5, "q1": 1.0}
 TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1", "axisym": "a1"}
-GEOMETRIES = {"3d": "x", "axisym": "a"}
+GEOMETRIES = {"3d": "x", "axisym": "a", "quarter": "q"}
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHED = ROOT / "data" / "published"
@@ -46,8 +48,8 @@ def tier_name(tier: str) -> str:
 
 
 def tier_geometry(tier: str) -> str:
-    """'3d' or 'axisym' (tiers a<k>)."""
-    return "axisym" if tier_name(tier).startswith("a") else "3d"
+    """'3d', 'axisym' (tiers a<k>) or 'quarter' (tiers q<k>)."""
+    return {v: k for k, v in GEOMETRIES.items()}[tier_name(tier)[0]]
 
 
 def tier_for(tier: str, geometry: str | None = None) -> str:

@@ -23,7 +23,7 @@ from .material import RHO_S, bulk_modulus, check_filling_factor
 from .particles import PROJECTILE, TARGET, Particles
 
 LATTICES = ("cubic", "hcp")
-GEOMETRIES = ("3d", "axisym")
+GEOMETRIES = ("3d", "axisym", "quarter")
 ANCHORS = ("corner", "centred")
 MIN_ACROSS = 3  # the projectile must be at least this many spacings across (its diameter)
 
@@ -153,11 +153,19 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     The projectile starts just outside kernel reach: the axial gap between the two lattices
     is the kernel support 2h plus 1 % of a spacing, so no pair interacts at t = 0.
     ``geometry='axisym'``: rings in the (r, z) half-plane (:func:`ring_section`, ring
-    masses; for porosph.axisym), only the cubic lattice, unrotated."""
+    masses; for porosph.axisym), only the cubic lattice, unrotated.  ``'quarter'``: the
+    quarter x > 0, y > 0 of the mirror-symmetric centred lattice (porosph.symmetry); m_t
+    and m_p are the full bodies' masses, n_t and n_p the simulated particles."""
     validate_collision(R_t, R_p, phi, v, spacing)
     if geometry not in GEOMETRIES:
         raise ValueError(f"geometry={geometry!r} is unknown; valid: {list(GEOMETRIES)}")
     axisym = geometry == "axisym"
+    if geometry == "quarter" and (anchor != "centred" or lattice != "cubic" or jitter
+                                  or rotate_target or rotate_projectile):
+        raise ValueError("geometry='quarter' needs the mirror-symmetric lattice: "
+                         "lattice='cubic', anchor='centred', no rotation, jitter=0 (got "
+                         f"{lattice!r}, {anchor!r}, rotations {rotate_target}, "
+                         f"{rotate_projectile}, jitter {jitter})")
     if axisym:
         if lattice != "cubic" or rotate_target or rotate_projectile:
             raise ValueError("geometry='axisym' takes lattice='cubic' unrotated "
@@ -172,6 +180,9 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     gap = SUPPORT * h + 0.01 * spacing
     shift = xt[:, 2].min() - xp[:, 2].max() - gap
     xp = xp + np.array([0.0, 0.0, shift])
+    if geometry == "quarter":  # simulate x > 0, y > 0 only (porosph.symmetry)
+        xt = xt[(xt[:, 0] > 0) & (xt[:, 1] > 0)]
+        xp = xp[(xp[:, 0] > 0) & (xp[:, 1] > 0)]
     x = np.concatenate([xt, xp])
     n_t, n_p = len(xt), len(xp)
     rho0 = phi * rho_s
@@ -187,10 +198,12 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     params = dict(R_t=R_t, R_p=R_p, phi=phi, v=v, spacing=spacing, lattice=lattice,
                   anchor=anchor, rotate_target=rotate_target,
                   rotate_projectile=rotate_projectile, jitter=jitter, seed=seed)
-    if axisym:
+    if geometry != "3d":
         params["geometry"] = geometry
     if axisym:
         m_t, m_p = float(mass[:n_t].sum()), float(mass[n_t:].sum())
+    elif geometry == "quarter":
+        m_t, m_p = 4 * n_t * mass[0], 4 * n_p * mass[0]  # the full bodies
     else:
         m_t, m_p = n_t * mass[0], n_p * mass[0]
     return CollisionScene(P, spacing, R_t, R_p, phi, v, float(m_t), float(m_p), n_t, n_p,

@@ -137,13 +137,16 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     if axisym:
         from .axisym import AxisymIntegrator
         integ = AxisymIntegrator(scene.particles, scene.spacing, settings, material=material)
+    elif scene.geometry == "quarter":
+        from .symmetry import MirrorIntegrator
+        integ = MirrorIntegrator(scene.particles, scene.spacing, settings, material=material)
     else:
         integ = Integrator(scene.particles, scene.spacing, settings, material=material)
     link = link_factor * SUPPORT * integ.h
     tight = rule.tight_link * scene.spacing
-    e0 = dg.energy_budget(integ.P, axisym=axisym,
-                          shear_to_bulk=material.shear_to_bulk)["total"]
-    lin0, ang0 = dg.momentum(integ.P, axisym=axisym)
+    S0, _ = integ.state()
+    e0 = dg.energy_budget(S0, axisym=axisym, shear_to_bulk=material.shear_to_bulk)["total"]
+    lin0, ang0 = dg.momentum(S0, axisym=axisym)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
     history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_elastic",
@@ -153,7 +156,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     writer = SnapshotWriter(snapshot_path) if snapshot_path else None
     next_snap = math.inf
     if writer:
-        writer.write(0, 0.0, integ.P, integ.p, np.zeros(integ.P.n, int), integ.rho_s)
+        writer.write(0, 0.0, S0, integ.state()[1], np.zeros(S0.n, int), integ.rho_s)
         next_snap = snapshot_interval or math.inf
     next_check = check_interval
     stop_reason = "t_end"
@@ -161,7 +164,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     updates = 0
 
     def record_state():
-        P = integ.P
+        P, _ = integ.state()
         labels = dg.fragments(P.x, link)
         masses, ranked = dg.fragment_masses(labels, P.m)
         eb = dg.energy_budget(P, axisym=axisym, shear_to_bulk=material.shear_to_bulk)
@@ -195,7 +198,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                     break
                 masses, ranked = record_state()
                 if writer and integ.t >= next_snap:
-                    writer.write(integ.steps, integ.t, integ.P, integ.p, ranked, integ.rho_s)
+                    S, p_s = integ.state()
+                    writer.write(integ.steps, integ.t, S, p_s, ranked, integ.rho_s)
                     next_snap += snapshot_interval or math.inf
                 while next_check <= integ.t:
                     next_check += check_interval
@@ -216,12 +220,12 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     finally:
         bar.close()
     wall = time.perf_counter() - wall0
-    P = integ.P
+    P, p_full = integ.state()
     finite = bool(np.isfinite(P.x).all() and np.isfinite(P.v).all())
     if finite:
         out, ranked = dg.analyse(P, scene.m_t, scene.m_p, scene.e_init, link, axisym=axisym)
         if writer and writer.last_step != integ.steps:
-            writer.write(integ.steps, integ.t, P, integ.p, ranked, integ.rho_s)
+            writer.write(integ.steps, integ.t, P, p_full, ranked, integ.rho_s)
     else:
         out = dict(growth=None, neutral=None)
         stop_reason = "nan"

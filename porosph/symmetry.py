@@ -1,0 +1,172 @@
+"""Quarter symmetry: a head-on collision on the axis-centred lattice simulated as one quarter.
+
+Two bodies on the axis-centred cubic lattice (``anchor="centred"``), unrotated and not
+jittered, are mirror-symmetric about the planes x = 0 and y = 0, which both contain the
+collision axis, and so is everything that follows.  Only the quarter x > 0, y > 0 is
+simulated; particles within list range of a plane see its mirror images (ghosts):
+
+* across x = 0:  x, v_x, S_xy, S_xz change sign;
+* across y = 0:  y, v_y, S_xy, S_yz change sign;
+* across both:   x, y, v_x, v_y, S_xz, S_yz change sign (S_xy is even).
+
+The pair loop is the 3-D one (gather form over the quarter plus ghosts); outcome analysis,
+energies and snapshots see the full body rebuilt from the four images
+(:meth:`MirrorIntegrator.state`), so a record is the same record a full run would write.
+The corner-anchored lattice of the paper has no such symmetry and always runs in full.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from . import equations
+from .axisym import max_displacement_axial
+from .integrator import Integrator
+from .neighbours import build_list, cell_order
+from .particles import Particles
+
+# sign of [x, y, z] and of S [xx, yy, zz, xy, xz, yz] under each image (0: the particle)
+POS_SIGN = np.array([[1, 1, 1], [-1, 1, 1], [1, -1, 1], [-1, -1, 1]], float)
+S_SIGN = np.array([[1, 1, 1, 1, 1, 1], [1, 1, 1, -1, -1, 1], [1, 1, 1, -1, 1, -1],
+                   [1, 1, 1, 1, -1, -1]], float)
+
+
+def quarter_of(x: np.ndarray) -> np.ndarray:
+    """Mask of the quarter x > 0, y > 0 (no node of a centred lattice lies on a plane)."""
+    return (x[:, 0] > 0) & (x[:, 1] > 0)
+
+
+def has_quarter_symmetry(x: np.ndarray, tol: float = 1e-9) -> bool:
+    """True if the point set is mirror-symmetric about x = 0 and y = 0 with no point on
+    either plane (the condition for the quarter run)."""
+    if (np.abs(x[:, 0]) < tol).any() or (np.abs(x[:, 1]) < tol).any():
+        return False
+    key = np.round(x / tol).astype(np.int64)
+    ref = {tuple(k) for k in key}
+    for s in POS_SIGN[1:]:
+        if any(tuple(k) not in ref for k in np.round(x * s / tol).astype(np.int64)):
+            return False
+    return True
+
+
+def full_from_quarter(P: Particles, p: np.ndarray | None = None):
+    """The full body (four mirror images of the quarter, pid offset by image) and its
+    pressures, for analysis, energies and snapshots."""
+    n = P.n
+    parts = []
+    for k in range(4):
+        parts.append(dict(x=P.x * POS_SIGN[k], v=P.v * POS_SIGN[k], s=P.s * S_SIGN[k]))
+    full = Particles(
+        x=np.concatenate([q["x"] for q in parts]), v=np.concatenate([q["v"] for q in parts]),
+        m=np.tile(P.m, 4), rho=np.tile(P.rho, 4), rho_ref=np.tile(P.rho_ref, 4),
+        k_ref=np.tile(P.k_ref, 4), s=np.concatenate([q["s"] for q in parts]),
+        u_stress=np.tile(P.u_stress, 4), u_av=np.tile(P.u_av, 4), body=np.tile(P.body, 4),
+        pid=np.concatenate([P.pid + k * n for k in range(4)]))
+    return full, (None if p is None else np.tile(p, 4))
+
+
+@nb.njit(parallel=True, cache=True)
+def pack_images(D_real, s_real, mu_real, src, image, pos_sign, s_sign, D, s, mu):
+    """Rows of the sorted quarter+ghost set: the real row mirrored by its image."""
+    for r in nb.prange(src.shape[0]):
+        i = src[r]
+        k = image[r]
+        for q in range(equations.PACK_WIDTH):
+            D[r, q] = D_real[i, q]
+        for q in range(3):
+            D[r, equations.X0 + q] *= pos_sign[k, q]
+            D[r, equations.V0 + q] *= pos_sign[k, q]
+        for q in range(6):
+            D[r, equations.TAU0 + q] *= s_sign[k, q]
+            s[r, q] = s_real[i, q] * s_sign[k, q]
+        mu[r] = mu_real[i]
+
+
+@nb.njit(parallel=True, cache=True)
+def reflect_into_quarter(x, v, s):
+    """A particle that drifted across a plane is its own mirror image: put it back."""
+    n = 0
+    for i in nb.prange(x.shape[0]):
+        if x[i, 0] < 0.0:
+            x[i, 0] = -x[i, 0]
+            v[i, 0] = -v[i, 0]
+            s[i, 3] = -s[i, 3]
+            s[i, 4] = -s[i, 4]
+            n += 1
+        if x[i, 1] < 0.0:
+            x[i, 1] = -x[i, 1]
+            v[i, 1] = -v[i, 1]
+            s[i, 3] = -s[i, 3]
+            s[i, 5] = -s[i, 5]
+            n += 1
+    return n
+
+
+class MirrorIntegrator(Integrator):
+    """:class:`~porosph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
+    with two mirror planes (see the module docstring); same scheme and material model."""
+
+    def __init__(self, particles, spacing, settings=None, **kw):
+        if kw.get("pairs", "full") != "full":
+            raise ValueError("pairs must be 'full' for the quarter-symmetry solver")
+        kw["pairs"] = "full"
+        self._built = None
+        self.ghost_count = 0
+        self.reflections = 0
+        super().__init__(particles, spacing, settings, **kw)
+
+    def state(self):
+        """(full body, its pressures) rebuilt from the four images."""
+        return full_from_quarter(self.P, self.p)
+
+    def _maybe_rebuild(self):
+        P = self.P
+        flipped = reflect_into_quarter(P.x, P.v, P.s)
+        self.reflections += flipped
+        nl = self.nlist
+        if (self._built is not None and not flipped
+                and max_displacement_axial(P.x, self._built) <= 0.5 * nl.skin):
+            return
+        near_x = P.x[:, 0] < nl.r_list
+        near_y = P.x[:, 1] < nl.r_list
+        src = [np.arange(P.n), np.flatnonzero(near_x), np.flatnonzero(near_y),
+               np.flatnonzero(near_x & near_y)]
+        image = np.concatenate([np.full(len(a), k, np.int64) for k, a in enumerate(src)])
+        src = np.concatenate(src)
+        X = P.x[src] * POS_SIGN[image]
+        order, keys, dims = cell_order(X, nl.r_list)
+        self._src = np.ascontiguousarray(src[order])
+        self._image = np.ascontiguousarray(image[order])
+        self._real_row = np.empty(P.n, np.int64)
+        real = self._image == 0
+        self._real_row[self._src[real]] = np.flatnonzero(real)
+        offs, idx = build_list(np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False)
+        nl.offsets, nl.indices = offs, idx
+        nl.builds += 1
+        self._built = P.x.copy()
+        m = len(src)
+        self.ghost_count = m - P.n
+        self._Dc = np.zeros((m, equations.PACK_WIDTH))
+        self._sc = np.zeros((m, 6))
+        self._muc = np.zeros(m)
+        self._out = dict(acc=np.zeros((m, 3)), drho=np.zeros(m), ds=np.zeros((m, 6)),
+                         dus=np.zeros(m), dua=np.zeros(m), vsig=np.zeros(m))
+
+    def _evaluate(self, v, rho, s):
+        from .integrator import _project
+        P, st = self.P, self.settings
+        _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
+                 self._D, self.material.sigma_factor, self.material.shear_to_bulk)
+        pack_images(self._D, self._s_y, self._mu, self._src, self._image, POS_SIGN, S_SIGN,
+                    self._Dc, self._sc, self._muc)
+        o = self._out
+        equations.rates(self._Dc, self._sc, self._muc, self.nlist.offsets,
+                        self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
+                        o["acc"], o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"])
+        rr = self._real_row
+        self.acc[:] = o["acc"][rr]
+        self.drho[:] = o["drho"][rr]
+        self.ds[:] = o["ds"][rr]
+        self.dus[:] = o["dus"][rr]
+        self.dua[:] = o["dua"][rr]
+        self.vsig[:] = o["vsig"][rr]
