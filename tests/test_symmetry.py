@@ -1,0 +1,58 @@
+"""Quarter symmetry: the reduced run is the full run of the same (axis-centred) lattice."""
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from porosph import diagnostics as dg
+from porosph.integrator import Integrator
+from porosph.scenes import collision
+from porosph.simulation import run_collision
+from porosph.symmetry import MirrorIntegrator, full_from_quarter, has_quarter_symmetry
+
+ARGS = (0.05, 0.03, 0.35, 10.0, 0.008)
+
+
+def test_only_the_centred_lattice_has_the_two_mirror_planes():
+    assert has_quarter_symmetry(collision(*ARGS, anchor="centred").particles.x)
+    assert not has_quarter_symmetry(collision(*ARGS).particles.x)  # the paper's lattice
+    with pytest.raises(ValueError, match="quarter"):
+        collision(*ARGS, geometry="quarter")  # corner anchor: no symmetry
+    q = collision(*ARGS, anchor="centred", geometry="quarter")
+    f = collision(*ARGS, anchor="centred")
+    assert 4 * (q.n_t + q.n_p) == f.n_t + f.n_p
+    assert (q.m_t, q.m_p) == pytest.approx((f.m_t, f.m_p), rel=1e-12)
+    full, _ = full_from_quarter(q.particles)
+    assert cKDTree(full.x).query(f.particles.x)[0].max() < 1e-12
+
+
+def test_quarter_run_equals_full_run_to_round_off():
+    """Same time steps, through contact and compaction: every quarter particle follows its
+    counterpart of the full run to round-off."""
+    f = collision(*ARGS, anchor="centred")
+    q = collision(*ARGS, anchor="centred", geometry="quarter")
+    x0f, x0q = f.particles.x.copy(), q.particles.x.copy()
+    itf = Integrator(f.particles, f.spacing)
+    itq = MirrorIntegrator(q.particles, q.spacing)
+    while itf.t < 0.006:
+        dt = itf.timestep()
+        itf.step(dt)
+        itq.step(dt)
+    F, Q = itf.P.in_original_order(), itq.P.in_original_order()
+    _, j = cKDTree(x0f).query(x0q)
+    assert np.abs(F.x[j] - Q.x).max() < 1e-12
+    assert np.abs(F.v[j] - Q.v).max() < 1e-10 * f.v
+    assert np.abs(F.s[j] - Q.s).max() < 1e-9 * np.abs(F.s).max()
+    assert (itq.regime == 1).any()  # compaction happened
+    ef = dg.energy_budget(F)
+    eq = dg.energy_budget(itq.state()[0])
+    assert eq["total"] == pytest.approx(ef["total"], rel=1e-10)
+
+
+def test_quarter_record_equals_full_record():
+    kw = dict(t_end=0.05, progress=False, stop_on_fragmentation=False)
+    rf = run_collision(collision(0.04, 0.02, 0.35, 20.0, 0.008, anchor="centred"), **kw)
+    rq = run_collision(collision(0.04, 0.02, 0.35, 20.0, 0.008, anchor="centred",
+                                 geometry="quarter"), **kw)
+    for k in ("m1", "m2", "n_fragments", "E_bulk", "phi_largest"):
+        assert rq[k] == pytest.approx(rf[k], rel=1e-6, abs=1e-12), k
+    assert rq["growth"] == rf["growth"] and rq["n_particles"] * 4 == rf["n_particles"]
