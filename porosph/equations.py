@@ -87,14 +87,16 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
-          acc, drho, ds, du_stress, du_av, vsig):
+          acc, drho, ds, du_stress, du_av, vsig, active):
     """Evaluate all time derivatives from the packed state D (see :func:`pack_row`) over a
     full neighbour list (gather form: each pair visited from both sides).
 
     Writes acc (N,3), drho (N), ds (N,6), du_stress, du_av and the signal speed vsig
     (c_i + 0.6 (alpha c_i + beta max_j |mu_ij|), Monaghan 1992, eq. 4.12) for the time step.
     fastmath only reassociates; each pair term stays antisymmetric in (i, j).  The
-    production path is :func:`rates_half`; this form is its independent check."""
+    production path is :func:`rates_half`; this form is its independent check, and the pair
+    loop of the symmetry solver, which evaluates only the ``active`` rows (the simulated
+    particles, not their mirror ghosts)."""
     n = D.shape[0]
     supp2 = 4.0 * h * h
     eps2 = 0.01 * h * h
@@ -102,6 +104,8 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
     for i in nb.prange(n):
+        if not active[i]:
+            continue
         a0 = 0.0
         a1 = 0.0
         a2 = 0.0

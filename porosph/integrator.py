@@ -81,6 +81,17 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_fact
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
 
 
+@nb.njit(cache=True)
+def _step_limits(vsig, acc):
+    """max_i v_sig,i and max_i |a_i|^2 in one pass (the time-step limits)."""
+    vmax = 0.0
+    a2 = 0.0
+    for i in range(vsig.shape[0]):
+        vmax = max(vmax, vsig[i])
+        a2 = max(a2, acc[i, 0] * acc[i, 0] + acc[i, 1] * acc[i, 1] + acc[i, 2] * acc[i, 2])
+    return vmax, a2
+
+
 @nb.njit(parallel=True, cache=True)
 def _kick(v, acc, rho, drho, s, ds, us, dus, ua, dua, dt):
     for i in nb.prange(v.shape[0]):
@@ -183,7 +194,8 @@ class Integrator:
         if self.pairs == "full":
             equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
                             self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
-                            self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig)
+                            self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig,
+                            np.ones(self.P.n, np.bool_))
             return
         nchunk = max(1, nb.get_num_threads())
         if nchunk != self._nchunk:
@@ -204,8 +216,9 @@ class Integrator:
 
     def timestep(self) -> float:
         st = self.settings
-        dt = st.cfl * self.h / float(self.vsig.max())
-        amax = float(np.sqrt((self.acc ** 2).sum(axis=1).max()))
+        vmax, a2max = _step_limits(self.vsig, self.acc)
+        dt = st.cfl * self.h / vmax
+        amax = math.sqrt(a2max)
         if amax > 0.0:
             dt = min(dt, 0.25 * math.sqrt(self.h / amax))
         return dt

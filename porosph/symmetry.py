@@ -162,7 +162,8 @@ class MirrorIntegrator(Integrator):
         o = self._out
         equations.rates(self._Dc, self._sc, self._muc, self.nlist.offsets,
                         self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
-                        o["acc"], o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"])
+                        o["acc"], o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"],
+                        self._image == 0)
         rr = self._real_row
         self.acc[:] = o["acc"][rr]
         self.drho[:] = o["drho"][rr]
