@@ -192,20 +192,36 @@ def compaction_strength_nb(phi, sigma_factor):
     return sigma_factor * compressive_strength_nb(phi)
 
 
+@nb.njit(cache=True, inline="always")
+def yield_strength_nb(phi, shear_factor):
+    """Y(phi) as the von Mises criterion uses it: the paper's (shear_factor = 1) or, for the
+    hypothesis tests only, scaled (inf: no shear yielding)."""
+    if shear_factor == 1.0:
+        return shear_strength_nb(phi)
+    if math.isinf(shear_factor):
+        return math.inf
+    return shear_factor * shear_strength_nb(phi)
+
+
 @dataclass(frozen=True)
 class MaterialVariant:
     """Departures from the paper's material model, for hypothesis tests only (records of
     a variant carry it and live under data/study/).  Defaults are the model every table
     run uses.  sigma_factor scales the compressive strength in the EOS (inf: no compaction;
-    the shear strength keeps the paper's Y = sqrt(Sigma |T|)); shear_to_bulk is mu/K (the
-    paper does not state the shear modulus; 0.5 is the group code's choice)."""
+    the shear strength keeps the paper's Y = sqrt(Sigma |T|) unless shear_factor scales it
+    too: sqrt(sigma_factor) is 'Y from the scaled Sigma', inf disables shear yielding);
+    shear_to_bulk is mu/K (the paper does not state the shear modulus; 0.5 is the group
+    code's choice)."""
 
     sigma_factor: float = 1.0
     shear_to_bulk: float = SHEAR_TO_BULK
+    shear_factor: float = 1.0
 
     def __post_init__(self):
         if not (self.sigma_factor > 0):
             raise ValueError(f"sigma_factor={self.sigma_factor} must be > 0 (inf allowed)")
+        if not (self.shear_factor > 0):
+            raise ValueError(f"shear_factor={self.shear_factor} must be > 0 (inf allowed)")
         if not (0.0 < self.shear_to_bulk <= 1.5):
             raise ValueError(f"shear_to_bulk={self.shear_to_bulk} is outside (0, 1.5] "
                              "(1.5: Poisson ratio 0)")

@@ -212,3 +212,7 @@ def test_material_variant_for_hypothesis_tests():
     assert reg == 0 and r_ref == rho0 and p == pytest.approx(0.05 * k)
     p, _, _, reg = eos_update(rho, rho0, k, rho_s, 10.0)
     assert reg == 1 and p == pytest.approx(10 * compressive_strength(rho / rho_s))
+    from porosph.material import shear_strength, yield_strength_nb
+    assert yield_strength_nb(0.35, 1.0) == pytest.approx(shear_strength(0.35))
+    assert yield_strength_nb(0.10, np.inf) == np.inf  # no 0 * inf below phi1
+    assert MaterialVariant(sigma_factor=np.inf, shear_factor=np.inf).is_paper is False
