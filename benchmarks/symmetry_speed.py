@@ -4,11 +4,15 @@ lattice, and of the axisymmetric run at the same spacing: the reference collisio
 printed in one run are the figures to quote.
 
     python benchmarks/symmetry_speed.py [--spacing-mm 10.4 5.2] [--t-end 0.03] [--threads 2]
+        [--out data/benchmarks/symmetry_speed.json]
 """
 from __future__ import annotations
 
 import argparse
+import json
+import platform
 import time
+from pathlib import Path
 
 import numba
 
@@ -28,7 +32,9 @@ def main():
     ap.add_argument("--spacing-mm", type=float, nargs="+", default=[10.4, 5.2])
     ap.add_argument("--t-end", type=float, default=0.03)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=None, help="also write the figures as JSON")
     a = ap.parse_args()
+    results = []
     numba.set_num_threads(a.threads)
     args = (0.10, 0.06, 0.35, 12.5)
     for d in a.spacing_mm:
@@ -42,11 +48,18 @@ def main():
                           ("axisymmetric", dict(geometry="axisym"))):
             w, rec = wall(collision(*args, sp, **kw), a.t_end)
             out[label] = (w, rec)
+            results.append(dict(spacing_mm=d, run=label, particles=rec["n_particles"],
+                                steps=rec["steps"], wall_s=w, t_end=a.t_end))
             print(f"{d:5.1f} mm  {label:17s} {rec['n_particles']:7d} particles  "
                   f"{rec['steps']:6d} steps  wall {w:7.2f} s", flush=True)
         f, q = out["full, centred"][0], out["quarter, centred"][0]
         print(f"{d:5.1f} mm  quarter speed-up {f / q:.2f}x; axisymmetric speed-up over the "
               f"full corner run {out['full, corner'][0] / out['axisymmetric'][0]:.1f}x")
+    if a.out:
+        from porosph.io import provenance, write_json_atomic
+        write_json_atomic(a.out, dict(results=results, threads=a.threads,
+                                      cpu=platform.processor() or platform.machine(),
+                                      provenance=provenance()))
 
 
 if __name__ == "__main__":

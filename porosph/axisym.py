@@ -257,7 +257,8 @@ class AxisymIntegrator(Integrator):
         m_planar = P.m / (TWO_PI * np.maximum(P.x[:, 0], self._r_floor))
         _project(P.x, v, m_planar, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y,
                  self._mu, self._D, self.material.sigma_factor,
-                 self.material.shear_to_bulk, self.material.shear_factor)
+                 self.material.shear_to_bulk, self.material.shear_factor,
+                 self.material.radial_return)
         pack_combined(self._D, self._src, self._ghost, self._Dc)
         rates_axisym(self._Dc, self._src, self._ghost, self._s_y, self._mu,
                      self.nlist.offsets, self.nlist.indices, self.h, self.kind, st.alpha,

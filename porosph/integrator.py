@@ -65,14 +65,14 @@ def _signal_modulus(rho, p, k_ref, rho_s, sigma_factor):
 
 @nb.njit(parallel=True, cache=True)
 def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_factor,
-             shear_to_bulk, shear_factor):
+             shear_to_bulk, shear_factor, radial_return):
     """Pressure and yielded deviator of a (predicted) state, reference state untouched;
     packs everything the pair loop reads about particle j into row j of D."""
     for i in nb.prange(rho.shape[0]):
         r = rho[i]
         p = eos_trial(r, rho_ref[i], k_ref[i], rho_s, sigma_factor)
         y = yield_strength_nb(r / rho_s, shear_factor)
-        f = von_mises_factor(j2_invariant(s_in[i]), y)
+        f = von_mises_factor(j2_invariant(s_in[i]), y, radial_return)
         for q in range(6):
             s_out[i, q] = f * s_in[i, q]
         mu[i] = shear_to_bulk * k_ref[i]
@@ -122,13 +122,14 @@ def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
 
 
 @nb.njit(parallel=True, cache=True)
-def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor):
+def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor,
+            radial_return):
     """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
     for i in nb.prange(rho.shape[0]):
         p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s,
                                                            sigma_factor)
         y = yield_strength_nb(rho[i] / rho_s, shear_factor)
-        f = von_mises_factor(j2_invariant(s[i]), y)
+        f = von_mises_factor(j2_invariant(s[i]), y, radial_return)
         if f < 1.0:
             for q in range(6):
                 s[i, q] *= f
@@ -173,7 +174,8 @@ class Integrator:
         self.dt = 0.0
         P = self.P
         _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
-                self.material.sigma_factor, self.material.shear_factor)
+                self.material.sigma_factor, self.material.shear_factor,
+                self.material.radial_return)
         self._maybe_rebuild()
         self._evaluate(P.v, P.rho, P.s)
 
@@ -191,7 +193,7 @@ class Integrator:
         P, st = self.P, self.settings
         _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
                  self._D, self.material.sigma_factor, self.material.shear_to_bulk,
-                 self.material.shear_factor)
+                 self.material.shear_factor, self.material.radial_return)
         if self.pairs == "full":
             equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
                             self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
@@ -240,7 +242,8 @@ class Integrator:
         _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
               P.u_av, self.dua, half)
         _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
-                self.material.sigma_factor, self.material.shear_factor)
+                self.material.sigma_factor, self.material.shear_factor,
+                self.material.radial_return)
         self.t += dt
         self.steps += 1
         self.dt = dt

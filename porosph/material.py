@@ -211,11 +211,13 @@ class MaterialVariant:
     the shear strength keeps the paper's Y = sqrt(Sigma |T|) unless shear_factor scales it
     too: sqrt(sigma_factor) is 'Y from the scaled Sigma', inf disables shear yielding);
     shear_to_bulk is mu/K (the paper does not state the shear modulus; 0.5 is the group
-    code's choice)."""
+    code's choice); radial_return scales S by sqrt(f) (back onto the yield surface, the
+    textbook return) instead of the paper's f = min(1, Y^2/(3 J2))."""
 
     sigma_factor: float = 1.0
     shear_to_bulk: float = SHEAR_TO_BULK
     shear_factor: float = 1.0
+    radial_return: bool = False
 
     def __post_init__(self):
         if not (self.sigma_factor > 0):
@@ -300,13 +302,15 @@ def j2_invariant(s):
 
 
 @nb.njit(cache=True)
-def von_mises_factor(j2, y):
+def von_mises_factor(j2, y, radial_return=False):
     """f = min(1, Y^2 / (3 J2)) (paper, after Benz & Asphaug): S -> f S.
 
-    The factor itself, as the paper writes it (not its square root)."""
+    The factor itself, as the paper writes it (not its square root); ``radial_return``
+    (hypothesis tests only) gives sqrt(f), which puts S exactly on the yield surface."""
     if 3.0 * j2 <= y * y:
         return 1.0
-    return y * y / (3.0 * j2)
+    f = y * y / (3.0 * j2)
+    return math.sqrt(f) if radial_return else f
 
 
 @nb.njit(cache=True, inline="always")

@@ -157,7 +157,8 @@ class MirrorIntegrator(Integrator):
         P, st = self.P, self.settings
         _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
                  self._D, self.material.sigma_factor,
-                 self.material.shear_to_bulk, self.material.shear_factor)
+                 self.material.shear_to_bulk, self.material.shear_factor,
+                 self.material.radial_return)
         pack_images(self._D, self._s_y, self._mu, self._src, self._image, POS_SIGN, S_SIGN,
                     self._Dc, self._sc, self._muc)
         o = self._out
