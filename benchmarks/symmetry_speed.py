@@ -39,8 +39,8 @@ def main():
     args = (0.10, 0.06, 0.35, 12.5)
     for d in a.spacing_mm:
         sp = d / 1000
-        wall(collision(0.04, 0.02, 0.35, 5.0, 0.008, anchor="centred", geometry="quarter"),
-             0.002)  # compile
+        for kw in (dict(anchor="centred", geometry="quarter"), dict(geometry="axisym"), {}):
+            wall(collision(0.04, 0.02, 0.35, 5.0, 0.008, **kw), 0.002)  # compile, warm
         out = {}
         for label, kw in (("full, centred", dict(anchor="centred")),
                           ("quarter, centred", dict(anchor="centred", geometry="quarter")),
