@@ -57,10 +57,10 @@ import numpy as np
 
 from . import equations
 from .equations import INVRHO, MASS, SOUND, TAU0
-from .integrator import Integrator, NumericalSettings, _project
-from .kernels import CUBIC_SPLINE, SUPPORT
+from .integrator import NumericalSettings, _project
+from .kernels import CUBIC_SPLINE
 from .material import deviatoric_rate_components
-from .neighbours import build_list, cell_order
+from .symmetry import GhostIntegrator
 
 TWO_PI = 2.0 * math.pi
 
@@ -72,27 +72,6 @@ def planar_norm_factor(h: float, kind: int) -> float:
     norm2 / h^4 * f(q), i.e. inv_h5 -> (norm2 / norm3) / h^4."""
     ratio = (10.0 / 7.0) if kind == CUBIC_SPLINE else (7.0 / 4.0) / (21.0 / 16.0)
     return ratio / h ** 4
-
-
-@nb.njit(cache=True)
-def max_displacement_axial(x, x0):
-    """Largest displacement since the build after removing a common *axial* shift only.
-
-    Unlike the 3-D check (any common translation), a radial shift is not a symmetry here:
-    ghosts move the other way."""
-    lo = np.inf
-    hi = -np.inf
-    for i in range(x.shape[0]):
-        d = x[i, 2] - x0[i, 2]
-        lo = min(lo, d)
-        hi = max(hi, d)
-    c = 0.5 * (lo + hi)
-    m = 0.0
-    for i in range(x.shape[0]):
-        d0 = x[i, 0] - x0[i, 0]
-        d2 = x[i, 2] - x0[i, 2] - c
-        m = max(m, d0 * d0 + d2 * d2)
-    return math.sqrt(m)
 
 
 @nb.njit(parallel=True, cache=True)
@@ -197,60 +176,25 @@ def rates_axisym(D, src, ghost, s, mu, offsets, nbrs, h, kind, alpha, beta, inv_
         ds[i, 5] = 0.0
 
 
-@nb.njit(parallel=True, cache=True)
-def reflect_through_axis(x, v, s):
-    """A ring that drifted to r < 0 is its own mirror image: put it back on r > 0."""
-    n = 0
-    for i in nb.prange(x.shape[0]):
-        if x[i, 0] < 0.0:
-            x[i, 0] = -x[i, 0]
-            v[i, 0] = -v[i, 0]
-            s[i, 4] = -s[i, 4]
-            n += 1
-    return n
-
-
-class AxisymIntegrator(Integrator):
+class AxisymIntegrator(GhostIntegrator):
     """:class:`~porosph.integrator.Integrator` for rings in the (r, z) half-plane.
 
     Same kick-drift-kick scheme, predictor, EOS commit and time step; the neighbour list
     covers the rings and their mirror ghosts across the axis (rebuilt when a ring moved
     more than skin/2, ghosts for every ring within list range of the axis)."""
 
+    mirror_axes = (0,)
+
     def __init__(self, particles, spacing, settings=None, compatible=True, **kw):
-        if kw.get("pairs", "full") != "full":
-            raise ValueError("pairs must be 'full' for the axisymmetric solver")
-        kw["pairs"] = "full"
         settings = settings or NumericalSettings()
         self.compatible = bool(compatible)
-        self._built = None
-        self.ghost_count = 0
-        self.reflections = 0
         # hoop terms divide by r: floor it far inside the first lattice row (r = spacing/2)
         self._r_floor = 1e-2 * settings.h_factor * float(spacing)
         super().__init__(particles, spacing, settings, **kw)
 
-    def _maybe_rebuild(self):
-        P = self.P
-        flipped = reflect_through_axis(P.x, P.v, P.s)
-        self.reflections += flipped
-        nl = self.nlist
-        if (self._built is not None and not flipped
-                and max_displacement_axial(P.x, self._built) <= 0.5 * nl.skin):
-            return
-        parent = np.flatnonzero(P.x[:, 0] < nl.r_list)
-        X = np.concatenate([P.x, P.x[parent] * np.array([-1.0, 1.0, 1.0])])
-        src = np.concatenate([np.arange(P.n), parent])
-        ghost = np.concatenate([np.zeros(P.n, np.bool_), np.ones(len(parent), np.bool_)])
-        order, keys, dims = cell_order(X, nl.r_list)
-        self._src = np.ascontiguousarray(src[order])
-        self._ghost = np.ascontiguousarray(ghost[order])
-        offs, idx = build_list(np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False)
-        nl.offsets, nl.indices = offs, idx
-        nl.builds += 1
-        self._built = P.x.copy()
-        self.ghost_count = len(parent)
-        self._Dc = np.zeros((len(src), equations.PACK_WIDTH))
+    def _on_rebuild(self, m):
+        self._ghost = np.ascontiguousarray(self._image > 0)
+        self._Dc = np.zeros((m, equations.PACK_WIDTH))
 
     def _evaluate(self, v, rho, s):
         P, st = self.P, self.settings

@@ -8,6 +8,8 @@ has moved by more than skin/2 since the build (``needs_rebuild``).
 """
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
@@ -185,3 +187,24 @@ class VerletList:
         self.x_built = xs.copy()
         self.builds += 1
         return order
+
+
+@nb.njit(cache=True)
+def max_displacement_axial(x, x0):
+    """Largest displacement since the build after removing a common *axial* shift only.
+
+    Unlike the 3-D check (any common translation), a radial shift is not a symmetry here:
+    ghosts move the other way."""
+    lo = np.inf
+    hi = -np.inf
+    for i in range(x.shape[0]):
+        d = x[i, 2] - x0[i, 2]
+        lo = min(lo, d)
+        hi = max(hi, d)
+    c = 0.5 * (lo + hi)
+    m = 0.0
+    for i in range(x.shape[0]):
+        d0 = x[i, 0] - x0[i, 0]
+        d2 = x[i, 2] - x0[i, 2] - c
+        m = max(m, d0 * d0 + d2 * d2)
+    return math.sqrt(m)

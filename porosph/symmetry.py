@@ -20,9 +20,8 @@ import numba as nb
 import numpy as np
 
 from . import equations
-from .axisym import max_displacement_axial
 from .integrator import Integrator
-from .neighbours import build_list, cell_order
+from .neighbours import build_list, cell_order, max_displacement_axial
 from .particles import Particles
 
 # sign of [x, y, z] and of S [xx, yy, zz, xy, xz, yz] under each image (0: the particle)
@@ -83,69 +82,86 @@ def pack_images(D_real, s_real, mu_real, src, image, pos_sign, s_sign, D, s, mu)
 
 
 @nb.njit(parallel=True, cache=True)
-def reflect_into_quarter(x, v, s):
-    """A particle that drifted across a plane is its own mirror image: put it back."""
+def reflect_across(x, v, s, axis):
+    """Particles that drifted across the mirror plane x[axis] = 0 (axis 0 or 1) are their
+    own mirror images: put them back.  The stress components odd under that mirror change
+    sign (xy and xz for axis 0, xy and yz for axis 1).  Returns how many were moved."""
+    odd = 4 if axis == 0 else 5
     n = 0
     for i in nb.prange(x.shape[0]):
-        if x[i, 0] < 0.0:
-            x[i, 0] = -x[i, 0]
-            v[i, 0] = -v[i, 0]
+        if x[i, axis] < 0.0:
+            x[i, axis] = -x[i, axis]
+            v[i, axis] = -v[i, axis]
             s[i, 3] = -s[i, 3]
-            s[i, 4] = -s[i, 4]
-            n += 1
-        if x[i, 1] < 0.0:
-            x[i, 1] = -x[i, 1]
-            v[i, 1] = -v[i, 1]
-            s[i, 3] = -s[i, 3]
-            s[i, 5] = -s[i, 5]
+            s[i, odd] = -s[i, odd]
             n += 1
     return n
 
 
-class MirrorIntegrator(Integrator):
-    """:class:`~porosph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
-    with two mirror planes (see the module docstring); same scheme and material model."""
+class GhostIntegrator(Integrator):
+    """Base of the solvers that simulate part of a mirror-symmetric scene: the neighbour
+    list covers the simulated particles and their mirror ghosts (rebuilt when a particle
+    moved more than skin/2 or was reflected back across a plane).  Subclasses name their
+    ``mirror_axes`` and set up their buffers in ``_on_rebuild``; after a rebuild, ``_src``
+    and ``_image`` give the source particle and the image (0: the particle itself, k:
+    ``POS_SIGN[k]``) of every row of the sorted list."""
+
+    mirror_axes: tuple = ()
 
     def __init__(self, particles, spacing, settings=None, **kw):
         if kw.get("pairs", "full") != "full":
-            raise ValueError("pairs must be 'full' for the quarter-symmetry solver")
+            raise ValueError(f"pairs must be 'full' for {type(self).__name__}")
         kw["pairs"] = "full"
         self._built = None
         self.ghost_count = 0
         self.reflections = 0
         super().__init__(particles, spacing, settings, **kw)
 
-    def state(self):
-        """(full body, its pressures) rebuilt from the four images."""
-        return full_from_quarter(self.P, self.p)
+    def _on_rebuild(self, m: int) -> None:
+        raise NotImplementedError
 
     def _maybe_rebuild(self):
         P = self.P
-        flipped = reflect_into_quarter(P.x, P.v, P.s)
+        flipped = 0
+        for axis in self.mirror_axes:
+            flipped += reflect_across(P.x, P.v, P.s, axis)
         self.reflections += flipped
         nl = self.nlist
         if (self._built is not None and not flipped
                 and max_displacement_axial(P.x, self._built) <= 0.5 * nl.skin):
             return
-        near_x = P.x[:, 0] < nl.r_list
-        near_y = P.x[:, 1] < nl.r_list
-        src = [np.arange(P.n), np.flatnonzero(near_x), np.flatnonzero(near_y),
-               np.flatnonzero(near_x & near_y)]
+        near = [P.x[:, a] < nl.r_list for a in self.mirror_axes]
+        src = [np.arange(P.n)] + [np.flatnonzero(c) for c in near]
+        if len(near) == 2:
+            src.append(np.flatnonzero(near[0] & near[1]))
         image = np.concatenate([np.full(len(a), k, np.int64) for k, a in enumerate(src)])
         src = np.concatenate(src)
         X = P.x[src] * POS_SIGN[image]
         order, keys, dims = cell_order(X, nl.r_list)
         self._src = np.ascontiguousarray(src[order])
         self._image = np.ascontiguousarray(image[order])
-        self._real_row = np.empty(P.n, np.int64)
-        real = self._image == 0
-        self._real_row[self._src[real]] = np.flatnonzero(real)
-        offs, idx = build_list(np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False)
-        nl.offsets, nl.indices = offs, idx
+        nl.offsets, nl.indices = build_list(np.ascontiguousarray(X[order]), keys, dims,
+                                            nl.r_list, False)
         nl.builds += 1
         self._built = P.x.copy()
-        m = len(src)
-        self.ghost_count = m - P.n
+        self.ghost_count = len(src) - P.n
+        self._on_rebuild(len(src))
+
+
+class MirrorIntegrator(GhostIntegrator):
+    """:class:`~porosph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
+    with two mirror planes (see the module docstring); same scheme and material model."""
+
+    mirror_axes = (0, 1)
+
+    def state(self):
+        """(full body, its pressures) rebuilt from the four images."""
+        return full_from_quarter(self.P, self.p)
+
+    def _on_rebuild(self, m):
+        self._real_row = np.empty(self.P.n, np.int64)
+        real = self._image == 0
+        self._real_row[self._src[real]] = np.flatnonzero(real)
         self._Dc = np.zeros((m, equations.PACK_WIDTH))
         self._sc = np.zeros((m, 6))
         self._muc = np.zeros(m)

@@ -8,6 +8,7 @@ from porosph.material import (RHO_S, SHEAR_TO_BULK, bulk_modulus, compressive_st
 from porosph.particles import Particles
 from porosph.scenes import collision, ring_section
 from porosph.simulation import run_collision
+from wave_front import front_speed
 
 
 def rings(points, d, phi):
@@ -49,22 +50,7 @@ def test_p_wave_speed_along_the_axis():
     K = bulk_modulus(phi)
     c_p = np.sqrt((K + 4 / 3 * SHEAR_TO_BULK * K) / (phi * RHO_S))
 
-    def front():
-        Q = it.P
-        core = (Q.x[:, 0] < 3 * d) & (Q.x[:, 2] > 0)
-        z = np.floor(Q.x[core, 2] / d).astype(int)
-        vz = np.bincount(z, Q.v[core, 2]) / np.maximum(np.bincount(z), 1)
-        zz = (np.arange(len(vz)) + 0.5) * d
-        k = np.argmax(vz < -0.25 * v0)
-        return np.interp(-0.25 * v0, [vz[k], vz[k - 1]], [zz[k], zz[k - 1]])
-
-    times, fronts = [], []
-    for t_mark in (1.5e-3, 2.5e-3, 3.5e-3, 4.5e-3):
-        while it.t < t_mark:
-            it.step()
-        times.append(it.t)
-        fronts.append(front())
-    assert np.polyfit(times, fronts, 1)[0] == pytest.approx(c_p, rel=0.05)
+    assert front_speed(it, lambda x: x[:, 0] < 3 * d, d, v0) == pytest.approx(c_p, rel=0.05)
     assert np.all(it.regime == 0)
 
 

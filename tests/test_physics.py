@@ -7,6 +7,7 @@ from porosph.equations import velocity_gradient
 from porosph.integrator import Integrator, NumericalSettings
 from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.scenes import block, collision
+from wave_front import front_speed
 
 
 def test_p_wave_speed_in_elastic_slab():
@@ -21,23 +22,8 @@ def test_p_wave_speed_in_elastic_slab():
     K = bulk_modulus(phi)
     c_p = np.sqrt((K + 4 / 3 * SHEAR_TO_BULK * K) / (phi * RHO_S))
 
-    def front():
-        Q = it.P
-        core = (np.abs(Q.x[:, 0]) < 3 * d) & (np.abs(Q.x[:, 1]) < 3 * d) & (Q.x[:, 2] > 0)
-        z = np.floor(Q.x[core, 2] / d).astype(int)  # layers sit at (k + 1/2) d
-        vz = np.bincount(z, Q.v[core, 2]) / np.maximum(np.bincount(z), 1)
-        zz = (np.arange(len(vz)) + 0.5) * d
-        # first layer (from the centre) still moving at more than half the initial speed
-        k = np.argmax(vz < -0.25 * v0)
-        return np.interp(-0.25 * v0, [vz[k], vz[k - 1]], [zz[k], zz[k - 1]])  # increasing xp
-
-    times, fronts = [], []
-    for t_mark in (1.5e-3, 2.5e-3, 3.5e-3, 4.5e-3):
-        while it.t < t_mark:
-            it.step()
-        times.append(it.t)
-        fronts.append(front())
-    c_meas = np.polyfit(times, fronts, 1)[0]
+    c_meas = front_speed(it, lambda x: (np.abs(x[:, 0]) < 3 * d) & (np.abs(x[:, 1]) < 3 * d),
+                         d, v0)
     assert c_meas == pytest.approx(c_p, rel=0.05)
     assert np.all(it.regime == 0)  # stayed elastic
 
