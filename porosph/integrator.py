@@ -169,6 +169,7 @@ class Integrator:
         self._s_y = np.zeros((n, 6))
         self._mu = np.zeros(n)
         self._D = np.zeros((n, equations.PACK_WIDTH))
+        self._all_rows = np.ones(n, np.bool_)  # the full pair loop evaluates every row
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
@@ -198,7 +199,7 @@ class Integrator:
             equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
                             self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
                             self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig,
-                            np.ones(self.P.n, np.bool_))
+                            self._all_rows)
             return
         nchunk = max(1, nb.get_num_threads())
         if nchunk != self._nchunk:

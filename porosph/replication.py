@@ -401,7 +401,6 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     recs = load_records(tier, root, physics_version)
     pub_b = published_brackets(rows)
     row_out = []
-    ours_by_conf = defaultdict(set)
     for r in rows:
         sc = r["scenario"]
         rec = recs.get(sc)
@@ -417,13 +416,11 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
                             phi_largest=rec.get("phi_largest") if ok else None,
                             wall_s=rec.get("wall_s") if rec else None,
                             status=rec.get("status") if rec else "missing"))
-    for r in recs:  # table rows and extra (bisection) runs of a configuration: our bracket
-        if (recs[r].get("status") == "ok" and r.lattice == "cubic" and r.anchor == "corner"
-                and not r.jitter and not r.rotate_target and not r.rotate_projectile):
-            ours_by_conf[r.config].add((r.v, bool(recs[r]["growth"])))
     conf_out = []
     for c, pb in pub_b.items():
-        ob = bracket_of(ours_by_conf[c]) if ours_by_conf[c] else Bracket(None, None)
+        # table rows and extra (bisection) runs of the configuration, paper's lattice
+        ob = lattice_bracket(recs, c)
+        ours_any = ob.v_grow is not None or ob.v_frag is not None
         inside = None
         delta = None
         if pb.v_th is not None and ob.v_th is not None:
@@ -433,9 +430,9 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
                              published=pb.describe(), published_v_grow=pb.v_grow,
                              published_v_frag=pb.v_frag, ours_v_grow=ob.v_grow,
                              ours_v_frag=ob.v_frag, published_v_th=pb.v_th,
-                             published_err=pb.err, ours=ob.describe() if ours_by_conf[c]
-                             else "", ours_v_th=ob.v_th, ours_err=ob.err,
-                             ours_kind=ob.kind if ours_by_conf[c] else "none",
+                             published_err=pb.err, ours=ob.describe() if ours_any else "",
+                             ours_v_th=ob.v_th, ours_err=ob.err,
+                             ours_kind=ob.kind if ours_any else "none",
                              inside_published_bracket=inside, delta_v_th=delta))
     fits = []
     with open(PUBLISHED / "fits.csv") as f:

@@ -107,6 +107,19 @@ def dry_record(scene: CollisionScene, settings: NumericalSettings) -> dict:
                 provenance=provenance(), simulated=False)
 
 
+def integrator_for(scene: CollisionScene, settings: NumericalSettings,
+                   material: MaterialVariant):
+    """The solver of a scene's geometry: 3-D, axisymmetric rings or the quarter of a
+    mirror-symmetric scene (all share scheme, material model and analysis)."""
+    if scene.geometry == "axisym":
+        from .axisym import AxisymIntegrator as cls
+    elif scene.geometry == "quarter":
+        from .symmetry import MirrorIntegrator as cls
+    else:
+        cls = Integrator
+    return cls(scene.particles, scene.spacing, settings, material=material)
+
+
 def run_collision(scene: CollisionScene, settings: NumericalSettings | None = None,
                   t_end: float = 1.0, check_interval: float = 0.01,
                   stop_on_fragmentation: bool = True, snapshot_path=None,
@@ -134,17 +147,10 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     wall0 = time.perf_counter()
     material = material or MaterialVariant()
     axisym = scene.geometry == "axisym"
-    if axisym:
-        from .axisym import AxisymIntegrator
-        integ = AxisymIntegrator(scene.particles, scene.spacing, settings, material=material)
-    elif scene.geometry == "quarter":
-        from .symmetry import MirrorIntegrator
-        integ = MirrorIntegrator(scene.particles, scene.spacing, settings, material=material)
-    else:
-        integ = Integrator(scene.particles, scene.spacing, settings, material=material)
+    integ = integrator_for(scene, settings, material)
     link = link_factor * SUPPORT * integ.h
     tight = rule.tight_link * scene.spacing
-    S0, _ = integ.state()
+    S0, p0 = integ.state()
     e0 = dg.energy_budget(S0, axisym=axisym, shear_to_bulk=material.shear_to_bulk)["total"]
     lin0, ang0 = dg.momentum(S0, axisym=axisym)
     pscale = scene.m_p * scene.v
@@ -156,7 +162,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     writer = SnapshotWriter(snapshot_path) if snapshot_path else None
     next_snap = math.inf
     if writer:
-        writer.write(0, 0.0, S0, integ.state()[1], np.zeros(S0.n, int), integ.rho_s)
+        writer.write(0, 0.0, S0, p0, np.zeros(S0.n, int), integ.rho_s)
         next_snap = snapshot_interval or math.inf
     next_check = check_interval
     stop_reason = "t_end"
