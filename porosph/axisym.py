@@ -58,9 +58,9 @@ import numpy as np
 from . import equations
 from .equations import INVRHO, MASS, SOUND, TAU0
 from .integrator import NumericalSettings, _project
-from .kernels import CUBIC_SPLINE
+from .kernels import CUBIC_SPLINE, kernel_id
 from .material import deviatoric_rate_components
-from .symmetry import GhostIntegrator
+from .symmetry import POS_SIGN, S_SIGN, GhostIntegrator, pack_images
 
 TWO_PI = 2.0 * math.pi
 
@@ -74,31 +74,18 @@ def planar_norm_factor(h: float, kind: int) -> float:
     return ratio / h ** 4
 
 
-@nb.njit(parallel=True, cache=True)
-def pack_combined(D_real, src, ghost, D):
-    """Rows of the sorted real+ghost set: a real row is copied, a ghost row mirrored
-    (r, v_r and S_rz change sign; tau_rz is column TAU0 + 4)."""
-    for s in nb.prange(src.shape[0]):
-        i = src[s]
-        for q in range(equations.PACK_WIDTH):
-            D[s, q] = D_real[i, q]
-        if ghost[s]:
-            D[s, 0] = -D[s, 0]
-            D[s, 3] = -D[s, 3]
-            D[s, TAU0 + 4] = -D[s, TAU0 + 4]
-
-
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_axisym(D, src, ghost, s, mu, offsets, nbrs, h, kind, alpha, beta, inv_h4,
+def rates_axisym(D, src, image, s, mu, offsets, nbrs, h, kind, alpha, beta, inv_h4,
                  r_floor, compatible, acc, drho, ds, du_stress, du_av, vsig):
     """Time derivatives of the real rings (see the module docstring) from the packed sorted
-    real+ghost rows D (MASS holds the planar mass) over a full neighbour list."""
+    ring+ghost rows D (MASS holds the planar mass; ``image`` 0: the ring itself) over a
+    full neighbour list."""
     supp2 = 4.0 * h * h
     eps2 = 0.01 * h * h
     hinv = 1.0 / h
     tiny2 = 1e-24 * h * h
     for k0 in nb.prange(src.shape[0]):
-        if ghost[k0]:
+        if image[k0] != 0:
             continue
         i = src[k0]
         a0 = 0.0
@@ -190,10 +177,11 @@ class AxisymIntegrator(GhostIntegrator):
         self.compatible = bool(compatible)
         # hoop terms divide by r: floor it far inside the first lattice row (r = spacing/2)
         self._r_floor = 1e-2 * settings.h_factor * float(spacing)
+        self._inv_h4 = planar_norm_factor(settings.h_factor * float(spacing),
+                                          kernel_id(settings.kernel))
         super().__init__(particles, spacing, settings, **kw)
 
     def _on_rebuild(self, m):
-        self._ghost = np.ascontiguousarray(self._image > 0)
         self._Dc = np.zeros((m, equations.PACK_WIDTH))
 
     def _evaluate(self, v, rho, s):
@@ -203,9 +191,9 @@ class AxisymIntegrator(GhostIntegrator):
                  self._mu, self._D, self.material.sigma_factor,
                  self.material.shear_to_bulk, self.material.shear_factor,
                  self.material.radial_return)
-        pack_combined(self._D, self._src, self._ghost, self._Dc)
-        rates_axisym(self._Dc, self._src, self._ghost, self._s_y, self._mu,
+        pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
+        rates_axisym(self._Dc, self._src, self._image, self._s_y, self._mu,
                      self.nlist.offsets, self.nlist.indices, self.h, self.kind, st.alpha,
-                     st.beta, planar_norm_factor(self.h, self.kind),
+                     st.beta, self._inv_h4,
                      self._r_floor, self.compatible, self.acc, self.drho, self.ds, self.dus,
                      self.dua, self.vsig)

@@ -30,11 +30,6 @@ S_SIGN = np.array([[1, 1, 1, 1, 1, 1], [1, 1, 1, -1, -1, 1], [1, 1, 1, -1, 1, -1
                    [1, 1, 1, 1, -1, -1]], float)
 
 
-def quarter_of(x: np.ndarray) -> np.ndarray:
-    """Mask of the quarter x > 0, y > 0 (no node of a centred lattice lies on a plane)."""
-    return (x[:, 0] > 0) & (x[:, 1] > 0)
-
-
 def has_quarter_symmetry(x: np.ndarray, tol: float = 1e-9) -> bool:
     """True if the point set is mirror-symmetric about x = 0 and y = 0 with no point on
     either plane (the condition for the quarter run)."""
@@ -65,8 +60,10 @@ def full_from_quarter(P: Particles, p: np.ndarray | None = None):
 
 
 @nb.njit(parallel=True, cache=True)
-def pack_images(D_real, s_real, mu_real, src, image, pos_sign, s_sign, D, s, mu):
-    """Rows of the sorted quarter+ghost set: the real row mirrored by its image."""
+def pack_images(D_real, src, image, pos_sign, s_sign, D):
+    """Rows of the sorted particle+ghost set (see GhostIntegrator): the particle's packed
+    row (equations.pack_row) mirrored by its image: positions, velocities and the odd
+    stress components change sign."""
     for r in nb.prange(src.shape[0]):
         i = src[r]
         k = image[r]
@@ -77,8 +74,6 @@ def pack_images(D_real, s_real, mu_real, src, image, pos_sign, s_sign, D, s, mu)
             D[r, equations.V0 + q] *= pos_sign[k, q]
         for q in range(6):
             D[r, equations.TAU0 + q] *= s_sign[k, q]
-            s[r, q] = s_real[i, q] * s_sign[k, q]
-        mu[r] = mu_real[i]
 
 
 @nb.njit(parallel=True, cache=True)
@@ -175,8 +170,10 @@ class MirrorIntegrator(GhostIntegrator):
                  self._D, self.material.sigma_factor,
                  self.material.shear_to_bulk, self.material.shear_factor,
                  self.material.radial_return)
-        pack_images(self._D, self._s_y, self._mu, self._src, self._image, POS_SIGN, S_SIGN,
-                    self._Dc, self._sc, self._muc)
+        pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
+        # the pair loop reads S and mu of the rows it evaluates, the particles themselves
+        np.take(self._s_y, self._src, axis=0, out=self._sc)
+        np.take(self._mu, self._src, out=self._muc)
         o = self._out
         equations.rates(self._Dc, self._sc, self._muc, self.nlist.offsets,
                         self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
