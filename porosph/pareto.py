@@ -1,0 +1,143 @@
+"""Run time against error: v_th of a fixed set of configurations bisected at every tier
+(3-D and axisymmetric), with the wall time each answer cost (issue "Fast and stable").
+
+The ladder walks from the coarsest tier to the finest; each bisection starts from the
+bracket found one tier coarser (widened where the guess is wrong, see
+``replication.bisect_threshold``), so a finer tier costs a few runs, not a blind search.
+Everything the chapter shows is recomputed from the records in ``data/results``: the
+bracket of a configuration at a tier is ``lattice_bracket`` over all its records there, its
+cost the wall time of those records.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import replication as rp
+
+# (phi, R_t, R_p): small and large projectiles, low and high phi, the reference case first.
+CONFIGS = ((0.35, 0.1, 0.06), (0.35, 0.1, 0.10), (0.15, 0.1, 0.04), (0.15, 0.1, 0.06),
+           (0.25, 0.1, 0.06), (0.25, 0.1, 0.10))
+
+LADDERS = {"3d": ("x4", "x3", "x2", "x1.5", "x1"), "axisym": ("a4", "a3", "a2", "a1.5", "a1")}
+
+
+def config_name(c) -> str:
+    return f"{c[1] * 100:g}cm-{c[2] * 100:g}cm-{c[0] * 100:g}%"
+
+
+def start_bracket(v_prev: float | None, shrink: float = 0.75) -> rp.Bracket | None:
+    """First guess at a finer tier: between ``shrink`` times the coarser v_th and that v_th
+    (in 3-D the threshold falls with resolution; a wrong guess is widened by the bisection)."""
+    if v_prev is None:
+        return None
+    return rp.Bracket(round(shrink * v_prev, 2), round(v_prev, 2))
+
+
+def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
+                  root=None, progress: bool = False) -> list[dict]:
+    """Bisect ``config`` at each tier in order, each start taken from the previous answer.
+    Existing records are reused (a killed ladder resumes where it stopped)."""
+    out, v_prev = [], None
+    for t in tiers:
+        have = rp.lattice_bracket(rp.load_records(t, root), config)
+        if have.kind == "bracket" and have.err <= tol + 1e-9 or have.kind == "inverted":
+            res = dict(config=config, v_th=have.v_th, err=have.err, v_grow=have.v_grow,
+                       v_frag=have.v_frag, runs=[], converged=True)
+        else:
+            start = have if have.kind == "bracket" else start_bracket(v_prev)
+            res = rp.bisect_threshold(config, t, tol=tol, root=root, bracket=start,
+                                      threads=threads, progress=progress)
+        res["tier"] = t
+        out.append(res)
+        v_prev = res["v_th"] if res["v_th"] is not None else v_prev
+    return out
+
+
+def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
+    """One row per (configuration, tier) with records: our bracket, its distance from the
+    published one, and what the records of that configuration cost."""
+    tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
+    pub = rp.published_brackets()
+    rows = []
+    for t in tiers:
+        recs = rp.load_records(t, root)
+        for c in configs:
+            mine = {s: r for s, r in recs.items() if s.config == c and r.get("status") == "ok"
+                    and s.lattice == "cubic" and s.anchor == "corner" and not s.jitter
+                    and not s.rotate_target and not s.rotate_projectile}
+            if not mine:
+                continue
+            b, pb = rp.lattice_bracket(mine, c), pub[c]
+            walls = [r["wall_s"] for r in mine.values()]
+            rows.append(dict(config=config_name(c), phi=c[0], R_p_cm=c[2] * 100, tier=t,
+                             geometry=rp.tier_geometry(t), spacing_mm=rp.tier_spacing(t) * 1e3,
+                             ours=b.describe() if (b.v_grow or b.v_frag) else "",
+                             bracket_kind=b.kind, v_th=b.v_th,
+                             err=abs(b.err) if b.err is not None else None,
+                             published=pb.describe(), v_th_pub=pb.v_th, err_pub=pb.err,
+                             abs_error=abs(b.v_th - pb.v_th) if b.v_th and pb.v_th else None,
+                             within_published=(abs(b.v_th - pb.v_th) <= pb.err + abs(b.err or 0))
+                             if b.v_th and pb.v_th else None,
+                             runs=len(mine), wall_run_median_s=float(np.median(walls)),
+                             wall_total_s=float(sum(walls)),
+                             particles=int(np.median([r["n_particles"] for r in mine.values()]))))
+    return rows
+
+
+def tier_agreement(tiers=None, root=None) -> list[dict]:
+    """Outcome agreement with the tables of every table row simulated at each tier, and the
+    median wall time of those runs (the other axis of the front)."""
+    tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
+    table_rows = {r["scenario"] for r in rp.published_runs()}
+    out = []
+    for t in tiers:
+        recs = {s: r for s, r in rp.load_records(t, root).items() if s in table_rows}
+        if not recs:
+            continue
+        a = rp.outcome_agreement(recs)
+        walls = [r["wall_s"] for r in recs.values() if r.get("status") == "ok"]
+        out.append(dict(tier=t, geometry=rp.tier_geometry(t), spacing_mm=rp.tier_spacing(t) * 1e3,
+                        table_runs=a["simulated"], agree=a["agree"],
+                        agreement=a["agree"] / a["simulated"] if a["simulated"] else None,
+                        wall_run_median_s=float(np.median(walls)) if walls else None))
+    return out
+
+
+def front(points) -> list[int]:
+    """Indices of the Pareto-optimal points of (cost, error) pairs: no other point is both
+    cheaper and at most as wrong."""
+    pts = [(i, c, e) for i, (c, e) in enumerate(points) if c is not None and e is not None]
+    keep = []
+    for i, c, e in pts:
+        if not any((c2 <= c and e2 < e) or (c2 < c and e2 <= e) for j, c2, e2 in pts if j != i):
+            keep.append(i)
+    return sorted(keep, key=lambda i: points[i][0])
+
+
+STAGES = (("x4", "x3"), ("a4", "a3", "a2", "a1.5"), ("x2",), ("a1",), ("x1.5",))
+
+
+def main(argv=None) -> int:
+    """``python -m porosph.pareto [--stages N]``: run the ladders of every configuration,
+    cheapest tiers first (a stage is finished for all configurations before the next)."""
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--stages", type=int, default=len(STAGES), help=f"how many of {STAGES}")
+    ap.add_argument("--tol", type=float, default=0.5)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--root", default=None, help="results root (data/results)")
+    a = ap.parse_args(argv)
+    root = a.root and __import__("pathlib").Path(a.root)
+    for stage in STAGES[:a.stages]:
+        ladder = LADDERS[rp.tier_geometry(stage[0])]
+        tiers = ladder[:ladder.index(stage[-1]) + 1]
+        for c in CONFIGS:
+            for res in bisect_ladder(c, tiers, tol=a.tol, threads=a.threads, root=root):
+                if res["tier"] in stage:
+                    print(config_name(c), res["tier"], res["v_th"], res["err"], len(res["runs"]),
+                          flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
