@@ -11,4 +11,5 @@ chapters:
   - file: chapters/fidelity
   - file: chapters/performance
   - file: chapters/fast_mode
+  - file: chapters/pareto
   - file: chapters/summary

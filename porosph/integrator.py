@@ -20,6 +20,7 @@ import numpy as np
 
 from . import equations
 from .kernels import SUPPORT, kernel_id
+from .kernels import w as w_kernel
 from .material import (RHO_S, MaterialVariant, compaction_strength_nb,
                        compressive_strength_slope_nb, eos_trial,
                        eos_update, j2_invariant, von_mises_factor, yield_strength_nb)
@@ -33,7 +34,9 @@ class NumericalSettings:
 
     h_factor: smoothing length over lattice spacing; kernel: 'cubic' | 'wendland';
     alpha, beta: Monaghan artificial viscosity; cfl: Courant factor on the signal speed;
-    skin: Verlet-list skin as a fraction of the kernel support."""
+    skin: Verlet-list skin as a fraction of the kernel support; artificial_stress: epsilon of
+    Monaghan's (2000) artificial stress against the tensile instability (0 = off, the frozen
+    setting; 3-D solver only; a study option, see the performance chapter)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -41,11 +44,13 @@ class NumericalSettings:
     beta: float = 2.0
     cfl: float = 0.3
     skin: float = 0.1
+    artificial_stress: float = 0.0
 
     def __post_init__(self):
         kernel_id(self.kernel)
         for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
-                             ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0)):
+                             ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
+                             ("artificial_stress", 0.0, 1.0)):
             val = getattr(self, name)
             if not (lo <= val <= hi):
                 raise ValueError(f"{name}={val} is outside its valid range [{lo}, {hi}]")
@@ -170,6 +175,9 @@ class Integrator:
         self._mu = np.zeros(n)
         self._D = np.zeros((n, equations.PACK_WIDTH))
         self._all_rows = np.ones(n, np.bool_)  # the full pair loop evaluates every row
+        self._R = np.zeros((n, 6)) if self.settings.artificial_stress > 0 else None
+        # kernel at the mean particle spacing: the reference of the artificial-stress weight
+        self._w_dp = w_kernel(float(spacing), self.h, self.kind)
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
@@ -200,6 +208,7 @@ class Integrator:
                             self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
                             self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig,
                             self._all_rows)
+            self._artificial_stress()
             return
         nchunk = max(1, nb.get_num_threads())
         if nchunk != self._nchunk:
@@ -212,6 +221,17 @@ class Integrator:
                              self.nlist.indices, self._bounds, self.h, self.kind, st.alpha,
                              st.beta, self._buf, self.acc, self.drho, self.ds, self.dus,
                              self.dua, self.vsig)
+        self._artificial_stress()
+
+    def _artificial_stress(self):
+        """Monaghan's artificial stress (only when settings.artificial_stress > 0)."""
+        eps = self.settings.artificial_stress
+        if not eps > 0:
+            return
+        equations.artificial_stress_tensors(self._D, eps, self._R)
+        equations.artificial_stress_forces(self._D, self._R, self.nlist.offsets,
+                                           self.nlist.indices, self.h, self.kind, self._w_dp,
+                                           self.pairs == "half", self.acc, self.dua)
 
     def state(self):
         """(particles, pressures) of the whole body, for analysis and snapshots (symmetry

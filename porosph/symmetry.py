@@ -107,6 +107,9 @@ class GhostIntegrator(Integrator):
         if kw.get("pairs", "full") != "full":
             raise ValueError(f"pairs must be 'full' for {type(self).__name__}")
         kw["pairs"] = "full"
+        if settings is not None and settings.artificial_stress > 0:
+            raise ValueError(f"artificial_stress={settings.artificial_stress} is not available in "
+                             f"{type(self).__name__}: valid there is 0 (3-D Integrator only)")
         self._built = None
         self.ghost_count = 0
         self.reflections = 0
