@@ -3,6 +3,8 @@
 Writes data/stability/grid.json (atomically) and prints one line per run.
 
     python benchmarks/stability_grid.py [--spacing-mm 12] [--t-end 0.1]
+    python benchmarks/stability_grid.py --artificial-stress 0.3 --speeds 3 30 --radii 0.06
+        (the tensile-instability check: writes data/stability/grid_as0.3.json)
 """
 from __future__ import annotations
 
@@ -10,19 +12,32 @@ import argparse
 from pathlib import Path
 
 from porosph import io
+from porosph.integrator import NumericalSettings
 from porosph.stability import TOLERANCES, grid
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "stability"
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--spacing-mm", type=float, default=12.0)
     ap.add_argument("--t-end", type=float, default=0.1)
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1]
-                    / "data" / "stability" / "grid.json")
+    ap.add_argument("--phis", type=float, nargs="+", default=[0.13, 0.25, 0.35, 0.45, 0.57])
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.1, 3.0, 30.0])
+    ap.add_argument("--radii", type=float, nargs="+", default=[0.02, 0.06, 0.15],
+                    help="projectile radii [m]")
+    ap.add_argument("--artificial-stress", type=float, default=0.0,
+                    help="epsilon of Monaghan's artificial stress (0: the frozen setting)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default data/stability/grid.json (grid_as<eps>.json with --artificial-stress)")
     a = ap.parse_args()
-    rows = grid(spacing=a.spacing_mm / 1000, t_end=a.t_end)
-    io.write_json_atomic(a.out, dict(tolerances=TOLERANCES, spacing_mm=a.spacing_mm,
-                                     t_end=a.t_end, runs=rows, provenance=io.provenance()))
+    eps = a.artificial_stress
+    out = a.out or DATA / (f"grid_as{eps:g}.json" if eps > 0 else "grid.json")
+    rows = grid(a.phis, a.speeds, a.radii, spacing=a.spacing_mm / 1000, t_end=a.t_end,
+                settings=NumericalSettings(artificial_stress=eps))
+    io.write_json_atomic(out, dict(tolerances=TOLERANCES, spacing_mm=a.spacing_mm,
+                                   t_end=a.t_end, artificial_stress=eps, runs=rows,
+                                   provenance=io.provenance()))
     for r in rows:
         print(f"phi={r['phi']:.2f} v={r['v']:5.1f} R_p={r['R_p'] * 100:4.0f}cm "
               f"n={r['n_particles']:6d} steps={r['steps']:5d} "
