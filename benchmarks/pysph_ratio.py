@@ -24,6 +24,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -114,6 +115,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--pysph-python", default=sys.executable,
                     help="interpreter with PySPH installed (it may live in its own venv)")
+    ap.add_argument("--out", type=Path, help="append the figures to this JSON file")
     ap.add_argument("--only", choices=("porosph", "pysph"), help=argparse.SUPPRESS)
     ap.add_argument("--bulk", type=float, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -136,6 +138,15 @@ def main():
     print(f"PySPH: {theirs:.3g} particle-updates/s (EPEC: two evaluations per step)")
     print(f"ratio porosph / PySPH: {ours / theirs:.2f} per step, "
           f"{ours / (2 * theirs):.2f} per force evaluation")
+    if a.out:
+        from porosph import io
+        old = io.read_json(a.out) if a.out.exists() else dict(results=[])
+        old["results"].append(dict(n=a.edge ** 3, threads=a.threads, steps=a.steps,
+                                   porosph_updates_per_s=ours, pysph_updates_per_s=theirs,
+                                   ratio_per_step=ours / theirs,
+                                   ratio_per_evaluation=ours / (2 * theirs),
+                                   provenance=io.provenance()))
+        io.write_json_atomic(a.out, old)
 
 
 if __name__ == "__main__":

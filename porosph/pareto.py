@@ -62,9 +62,7 @@ def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
     for t in tiers:
         recs = rp.load_records(t, root)
         for c in configs:
-            mine = {s: r for s, r in recs.items() if s.config == c and r.get("status") == "ok"
-                    and s.lattice == "cubic" and s.anchor == "corner" and not s.jitter
-                    and not s.rotate_target and not s.rotate_projectile}
+            mine = rp.lattice_records(recs, c)
             if not mine:
                 continue
             b, pb = rp.lattice_bracket(mine, c), pub[c]
@@ -79,6 +77,9 @@ def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
                              within_published=(abs(b.v_th - pb.v_th) <= pb.err + abs(b.err or 0))
                              if b.v_th and pb.v_th else None,
                              runs=len(mine), wall_run_median_s=float(np.median(walls)),
+                             # particle-updates (particles x steps): cost without contention
+                             work_per_run=float(np.median([r["updates_per_s"] * r["wall_s"]
+                                                           for r in mine.values()])),
                              wall_total_s=float(sum(walls)),
                              particles=int(np.median([r["n_particles"] for r in mine.values()]))))
     return rows

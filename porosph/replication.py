@@ -560,13 +560,20 @@ def outcome_agreement(recs: dict, rows=None) -> dict:
                 outcomes={s.name: g for s, g in sorted(ok.items(), key=lambda t: t[0].name)})
 
 
+def lattice_records(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
+                    jitter: float = 0.0) -> dict:
+    """The finished records of a configuration on one (unrotated) lattice."""
+    return {s: r for s, r in recs.items()
+            if s.config == config and r.get("status") == "ok"
+            and s.lattice == lattice and s.anchor == anchor and s.jitter == jitter
+            and not s.rotate_target and not s.rotate_projectile}
+
+
 def lattice_bracket(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
                     jitter: float = 0.0) -> Bracket:
     """Our bracket of a configuration from the records of one (unrotated) lattice."""
-    return bracket_of([(s.v, bool(r["growth"])) for s, r in recs.items()
-                       if s.config == config and r.get("status") == "ok"
-                       and s.lattice == lattice and s.anchor == anchor and s.jitter == jitter
-                       and not s.rotate_target and not s.rotate_projectile])
+    return bracket_of([(s.v, bool(r["growth"])) for s, r in
+                       lattice_records(recs, config, lattice, anchor, jitter).items()])
 
 
 

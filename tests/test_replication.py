@@ -208,3 +208,27 @@ def test_extrapolation_recovers_a_known_convergence_law():
     wide = rp.extrapolate_threshold(d, v, np.full(4, 0.5), draws=300)
     p = wide["predictions"][1]
     assert p["lo"] < 10.34 < p["hi"]  # brackets widen the interval around the truth
+
+
+def test_pareto_table_and_front_from_records(tmp_path):
+    """The run-time-against-error table is recomputed from records: our bracket per tier,
+    its distance from the published one, and the cost; the front keeps only the points no
+    other point beats in both cost and error."""
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph import pareto as pa
+    c = (0.35, 0.1, 0.06)  # published 12.25 +- 0.25
+    for tier, v, grows, wall in (("x4", 18.0, True, 30.0), ("x4", 20.0, False, 20.0),
+                                 ("x2", 11.0, True, 600.0), ("x2", 12.0, False, 500.0)):
+        sc = rp.Scenario(*c, v)
+        io.write_json_atomic(rp.record_path(sc, tier, tmp_path),
+                             dict(status="ok", growth=grows, wall_s=wall, updates_per_s=1e6,
+                                  n_particles=100, scenario=asdict(sc)))
+    rows = {r["tier"]: r for r in pa.table([c], ["x4", "x2"], root=tmp_path)}
+    assert rows["x4"]["v_th"] == 19.0 and rows["x4"]["abs_error"] == 19.0 - 12.25
+    assert rows["x2"]["v_th"] == 11.5 and rows["x2"]["within_published"]  # 0.75 <= 0.25 + 0.5
+    assert rows["x2"]["wall_total_s"] == 1100.0 and rows["x2"]["work_per_run"] == 5.5e8
+    pts = [(25.0, 6.75), (550.0, 0.75), (600.0, 1.0), (10.0, 9.0)]
+    assert pa.front(pts) == [3, 0, 1]
+    assert pa.start_bracket(16.0).v_grow == 12.0 and pa.start_bracket(None) is None
