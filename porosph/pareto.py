@@ -40,7 +40,7 @@ def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
     out, v_prev = [], None
     for t in tiers:
         have = rp.lattice_bracket(rp.load_records(t, root), config)
-        if have.kind == "bracket" and have.err <= tol + 1e-9 or have.kind == "inverted":
+        if (have.kind == "bracket" and have.err <= tol + 1e-9) or have.kind == "inverted":
             res = dict(config=config, v_th=have.v_th, err=have.err, v_grow=have.v_grow,
                        v_frag=have.v_frag, runs=[], converged=True)
         else:

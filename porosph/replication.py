@@ -197,7 +197,7 @@ def published_brackets(rows=None) -> dict:
 # ------------------------------------------------------------------------- records ---
 def record_dir(tier: str, root: Path | None = None, physics_version: int | None = None) -> Path:
     """Records of a tier for one physics version (default: the code's)."""
-    return (root or RESULTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}"
+    return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}"
 
 
 def record_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:

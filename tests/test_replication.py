@@ -232,3 +232,9 @@ def test_pareto_table_and_front_from_records(tmp_path):
     pts = [(25.0, 6.75), (550.0, 0.75), (600.0, 1.0), (10.0, 9.0)]
     assert pa.front(pts) == [3, 0, 1]
     assert pa.start_bracket(16.0).v_grow == 12.0 and pa.start_bracket(None) is None
+
+
+def test_results_root_may_be_a_string(tmp_path):
+    sc = rp.Scenario(0.35, 0.1, 0.06, 12.5)
+    assert rp.record_path(sc, "x4", str(tmp_path)) == rp.record_path(sc, "x4", tmp_path)
+    assert rp.record_path(sc, "x4", str(tmp_path)).is_relative_to(tmp_path)
