@@ -23,10 +23,10 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
+from timing import best_rate
 
 
 def cube(edge: int, dx: float):
@@ -44,15 +44,7 @@ def porosph_rate(edge: int, steps: int, threads: int) -> float:
     P = block((edge, edge, edge), 0.01, 0.35)
     P.v[:] = cube(edge, 0.01)[3]
     it = Integrator(P, 0.01)
-    for _ in range(3):
-        it.step()
-    best = 0.0
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            it.step()
-        best = max(best, P.n * steps / (time.perf_counter() - t0))
-    return best
+    return best_rate(it.step, P.n, steps)
 
 
 def pysph_rate(edge: int, steps: int, threads: int, K: float) -> float:
@@ -92,17 +84,13 @@ def pysph_rate(edge: int, steps: int, threads: int, K: float) -> float:
     solver.setup([pa], eqs, nnps, kernel)
     integ = solver.integrator
     dt = 0.3 * 1.2 * dx / pa.c0_ref[0]
-    t = 0.0
-    for _ in range(3):
-        integ.step(t, dt)
-        t += dt
-    best = 0.0
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            integ.step(t, dt)
-            t += dt
-        best = max(best, pa.get_number_of_particles() * steps / (time.perf_counter() - t0))
+    t = [0.0]
+
+    def step():
+        integ.step(t[0], dt)
+        t[0] += dt
+
+    best = best_rate(step, pa.get_number_of_particles(), steps)
     if not (np.isfinite(pa.u).all() and np.isfinite(pa.p).all()):
         raise RuntimeError("PySPH run went non-finite")
     return best

@@ -11,7 +11,6 @@ machine; compare ratios from one run, not absolute numbers across machines.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numba
 import numpy as np
@@ -19,6 +18,7 @@ import numpy as np
 from porosph.integrator import Integrator
 from porosph.scenes import block, collision
 from porosph.simulation import run_collision
+from timing import best_rate
 
 
 def throughput(k: int, steps: int, threads: int) -> tuple[int, float, float]:
@@ -26,15 +26,7 @@ def throughput(k: int, steps: int, threads: int) -> tuple[int, float, float]:
     P.v[:] = 0.05 * np.random.default_rng(1).standard_normal(P.v.shape)
     numba.set_num_threads(threads)
     it = Integrator(P, 0.01)
-    for _ in range(3):  # compile + warm
-        it.step()
-    best = 0.0
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            it.step()
-        best = max(best, P.n * steps / (time.perf_counter() - t0))
-    return P.n, best, it.nlist.indices.size / P.n
+    return P.n, best_rate(it.step, P.n, steps), it.nlist.indices.size / P.n
 
 
 def main():
