@@ -195,8 +195,10 @@ def published_brackets(rows=None) -> dict:
 
 
 # ------------------------------------------------------------------------- records ---
-def record_dir(tier: str, root: Path | None = None, physics_version: int | None = None) -> Path:
-    """Records of a tier for one physics version (default: the code's)."""
+def record_dir(tier: str, root: Path | str | None = None,
+               physics_version: int | None = None) -> Path:
+    """Records of a tier for one physics version (default: the code's) under ``root``
+    (default data/results)."""
     return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}"
 
 
@@ -463,6 +465,11 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
                    physics_version=physics_version, rows=len(row_out),
                    rows_simulated=len(simulated),
                    rows_agree=sum(r["agree"] for r in simulated),
+                   growth_rows_simulated=sum(bool(r["published"]) for r in simulated),
+                   growth_rows_agree=sum(r["agree"] for r in simulated if r["published"]),
+                   fragmentation_rows_simulated=sum(not r["published"] for r in simulated),
+                   fragmentation_rows_agree=sum(r["agree"] for r in simulated
+                                                if not r["published"]),
                    distinct_simulated=len(distinct),
                    distinct_agree=sum(r["agree"] for r in distinct.values()),
                    configs=len(conf_out), configs_with_both=len(both),
@@ -618,6 +625,8 @@ def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None) -> di
     summary = dict(tier_a=tier_name(tier_a), tier_b=tier_name(tier_b), rows=len(rows),
                    agree=sum(r["agree"] for r in rows), table_rows=len(tab),
                    table_agree=sum(r["agree"] for r in tab),
+                   table_growth_a_frag_b=sum(r["growth_a"] and not r["growth_b"] for r in tab),
+                   table_frag_a_growth_b=sum(r["growth_b"] and not r["growth_a"] for r in tab),
                    growth_a_frag_b=sum(r["growth_a"] and not r["growth_b"] for r in rows),
                    frag_a_growth_b=sum(r["growth_b"] and not r["growth_a"] for r in rows),
                    configs_both=len(both),

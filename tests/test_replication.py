@@ -131,6 +131,9 @@ def test_compare_counts_agreement(tmp_path):
     # the two speeds appear in all four tables: 8 rows, 2 distinct, one disagreement
     assert s["rows_simulated"] == 8 and s["distinct_simulated"] == 2
     assert s["distinct_agree"] == 1
+    # split by the published outcome: the 12.0 rows (growth) agree, the 12.5 rows do not
+    assert (s["growth_rows_simulated"], s["growth_rows_agree"]) == (4, 4)
+    assert (s["fragmentation_rows_simulated"], s["fragmentation_rows_agree"]) == (4, 0)
     conf = [c for c in res["configs"] if c["R_p_cm"] == 6.0 and c["phi"] == 0.35][0]
     assert conf["ours_kind"] == "lower_limit" and conf["ours"] == "> 12.5"
     assert (tmp_path / "cmp" / "rows.csv").exists()
