@@ -128,11 +128,12 @@ def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
 
 @nb.njit(parallel=True, cache=True)
 def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor,
-            radial_return):
+            radial_return, tension_update, yield_modulus):
     """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
     for i in nb.prange(rho.shape[0]):
         p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s,
-                                                           sigma_factor)
+                                                           sigma_factor, tension_update,
+                                                           yield_modulus)
         y = yield_strength_nb(rho[i] / rho_s, shear_factor)
         f = von_mises_factor(j2_invariant(s[i]), y, radial_return)
         if f < 1.0:
@@ -184,7 +185,8 @@ class Integrator:
         P = self.P
         _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
                 self.material.sigma_factor, self.material.shear_factor,
-                self.material.radial_return)
+                self.material.radial_return, self.material.tension_update,
+                self.material.yield_modulus)
         self._maybe_rebuild()
         self._evaluate(P.v, P.rho, P.s)
 
@@ -264,7 +266,8 @@ class Integrator:
               P.u_av, self.dua, half)
         _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
                 self.material.sigma_factor, self.material.shear_factor,
-                self.material.radial_return)
+                self.material.radial_return, self.material.tension_update,
+                self.material.yield_modulus)
         self.t += dt
         self.steps += 1
         self.dt = dt

@@ -212,12 +212,22 @@ class MaterialVariant:
     too: sqrt(sigma_factor) is 'Y from the scaled Sigma', inf disables shear yielding);
     shear_to_bulk is mu/K (the paper does not state the shear modulus; 0.5 is the group
     code's choice); radial_return scales S by sqrt(f) (back onto the yield surface, the
-    textbook return) instead of the paper's f = min(1, Y^2/(3 J2))."""
+    textbook return) instead of the paper's f = min(1, Y^2/(3 J2)).
+
+    Reference-state rules after yielding (the EOS hypotheses of the fidelity study):
+    tension_update=False keeps the zero-stress density in plastic tension (p is clamped to
+    T but the line does not move: stretched material pulls back along its old line instead
+    of setting at a lower density — the paper moves phi' down in tension);
+    line_modulus='yield' gives the new line the modulus K(phi) of the yield density and
+    puts it through the yield point, phi' = phi / (1 + p / K(phi)), instead of the
+    paper's implicit p = K(phi')(phi/phi' - 1) ('reference')."""
 
     sigma_factor: float = 1.0
     shear_to_bulk: float = SHEAR_TO_BULK
     shear_factor: float = 1.0
     radial_return: bool = False
+    tension_update: bool = True
+    line_modulus: str = "reference"
 
     def __post_init__(self):
         if not (self.sigma_factor > 0):
@@ -227,6 +237,14 @@ class MaterialVariant:
         if not (0.0 < self.shear_to_bulk <= 1.5):
             raise ValueError(f"shear_to_bulk={self.shear_to_bulk} is outside (0, 1.5] "
                              "(1.5: Poisson ratio 0)")
+        if self.line_modulus not in ("reference", "yield"):
+            raise ValueError(f"line_modulus={self.line_modulus!r} must be 'reference' (the "
+                             "paper's K(phi')) or 'yield' (K at the yield density)")
+
+    @property
+    def yield_modulus(self) -> bool:
+        """True when new elastic lines take K at the yield density (line_modulus='yield')."""
+        return self.line_modulus == "yield"
 
     @property
     def is_paper(self) -> bool:
@@ -248,8 +266,21 @@ def eos_trial(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
     return p
 
 
+@nb.njit(cache=True, inline="always")
+def _line_through(rho, p, rho_ref, rho_s, yield_modulus):
+    # New elastic line through the yield point (rho, p): the paper's implicit form, or
+    # (hypothesis test) the line of modulus K(phi) at the yield density.  The explicit
+    # reference is positive: 1 + p/K > 1 in compression, and in tension |T| < K/2 at every
+    # phi (K floored at K_MIN).
+    if yield_modulus:
+        k = line_modulus_nb(rho / rho_s)
+        return rho / (1.0 + p / k), k
+    return _reference_for(rho, p, rho_ref, rho_s)
+
+
 @nb.njit(cache=True)
-def eos_update(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
+def eos_update(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0, tension_update=True,
+               yield_modulus=False):
     """Committed EOS step.  Returns (p, rho_ref, k_ref, regime).
 
     Compression beyond Sigma(phi) or tension beyond T(phi) is plastic: p is the strength
@@ -257,22 +288,26 @@ def eos_update(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
     unloading follows a new, stiffer (compression) elastic line.  For phi >= phi2 Sigma is
     infinite: compression is elastic, no further compaction.  The new line solves the paper's
     p = K(phi')(phi/phi' - 1) by a bracketed root (see _reference_for; physics version 2 —
-    version 1's fixed point diverged in tension below phi ~ 0.15)."""
+    version 1's fixed point diverged in tension below phi ~ 0.15).
+    ``tension_update`` and ``yield_modulus``: the hypothesis-test rules of MaterialVariant
+    (defaults: the paper's)."""
     phi = rho / rho_s
     p = k_ref * (rho / rho_ref - 1.0)
     sigma = compaction_strength_nb(phi, sigma_factor)
     if p > sigma:
-        rr, kk = _reference_for(rho, sigma, rho_ref, rho_s)
+        rr, kk = _line_through(rho, sigma, rho_ref, rho_s, yield_modulus)
         return sigma, rr, kk, PLASTIC_COMPRESSION
     t = tensile_strength_nb(phi)
     if p < t:
-        rr, kk = _reference_for(rho, t, rho_ref, rho_s)
+        if not tension_update:
+            return t, rho_ref, k_ref, PLASTIC_TENSION
+        rr, kk = _line_through(rho, t, rho_ref, rho_s, yield_modulus)
         return t, rr, kk, PLASTIC_TENSION
     return p, rho_ref, k_ref, ELASTIC
 
 
 @nb.njit(cache=True)
-def eos_path(rho_path, rho_ref0, k_ref0, rho_s):
+def eos_path(rho_path, rho_ref0, k_ref0, rho_s, tension_update=True, yield_modulus=False):
     """Drive one material point along a density path (confined compression/tension tests,
     strength figures).  Returns pressure, reference density, modulus and regime per point."""
     n = rho_path.shape[0]
@@ -283,7 +318,8 @@ def eos_path(rho_path, rho_ref0, k_ref0, rho_s):
     r0 = rho_ref0
     k0 = k_ref0
     for i in range(n):
-        p[i], r0, k0, reg[i] = eos_update(rho_path[i], r0, k0, rho_s)
+        p[i], r0, k0, reg[i] = eos_update(rho_path[i], r0, k0, rho_s, 1.0, tension_update,
+                                            yield_modulus)
         rr[i] = r0
         kk[i] = k0
     return p, rr, kk, reg

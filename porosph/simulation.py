@@ -156,7 +156,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
     history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_elastic",
-                               "E_plastic", "E_av", "dt")}
+                               "E_plastic", "E_av", "dt", "phi_max", "f_phi55")}
     decided = dict(t=None, m1=None, wall_s=None)
     quiet_since = None
     writer = SnapshotWriter(snapshot_path) if snapshot_path else None
@@ -184,6 +184,11 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history["E_plastic"].append(eb["plastic"])
         history["E_av"].append(eb["artificial_viscosity"])
         history["dt"].append(integ.dt)
+        # how close the material gets to the compaction limit phi2 = 0.58 (Sigma -> inf):
+        # the largest filling factor and the mass fraction above 0.55 (Sigma > 9 kPa)
+        phi = P.rho / integ.rho_s
+        history["phi_max"].append(float(phi.max()))
+        history["f_phi55"].append(float(P.m[phi > 0.55].sum() / P.m.sum()))
         return masses, ranked
 
     bar = tqdm(total=t_end, unit="s", desc=rec["name"], disable=not progress,

@@ -216,3 +216,37 @@ def test_material_variant_for_hypothesis_tests():
     assert yield_strength_nb(0.35, 1.0) == pytest.approx(shear_strength(0.35))
     assert yield_strength_nb(0.10, np.inf) == np.inf  # no 0 * inf below phi1
     assert MaterialVariant(sigma_factor=np.inf, shear_factor=np.inf).is_paper is False
+
+
+def test_reference_rule_variants_for_the_eos_hypotheses():
+    """tension_update=False: plastic tension clamps p to T without moving the reference, so
+    a point stretched and brought back is stress-free again (the paper's rule leaves it
+    set at a lower phi', hence compressed on return).  line_modulus='yield': the new line
+    has K at the yield density and passes through the yield point."""
+    from porosph.material import MaterialVariant
+    rs = M.RHO_S
+    with pytest.raises(ValueError, match="line_modulus"):
+        MaterialVariant(line_modulus="current")
+    assert MaterialVariant(line_modulus="yield").yield_modulus
+    phi0 = 0.35
+    path = np.concatenate([np.linspace(phi0, 0.34, 200), np.linspace(0.34, phi0, 200)]) * rs
+    k0 = M.bulk_modulus(phi0)
+    p_pap, rr_pap, _, reg_pap = M.eos_path(path, phi0 * rs, k0, rs)
+    p_fix, rr_fix, _, reg_fix = M.eos_path(path, phi0 * rs, k0, rs, False)
+    assert (reg_fix == M.PLASTIC_TENSION).sum() > 100
+    np.testing.assert_array_equal(rr_fix, phi0 * rs)  # the line never moves
+    t = reg_fix == M.PLASTIC_TENSION
+    np.testing.assert_allclose(p_fix[t], M.tensile_strength(path[t] / rs), rtol=1e-12)
+    assert p_fix[-1] == pytest.approx(0.0, abs=1e-9 * k0)
+    assert rr_pap[-1] < phi0 * rs and p_pap[-1] > 0  # the paper's rule: set, then compressed
+    # yield-density modulus, in compression and in tension
+    for phi, start in ((0.36, 0.35), (0.30, 0.31)):
+        p, rr, kk, reg = M.eos_update(phi * rs, start * rs, M.bulk_modulus(start), rs,
+                                      1.0, True, True)
+        assert reg != M.ELASTIC
+        assert kk == pytest.approx(M.bulk_modulus(phi), rel=1e-12)
+        assert kk * (phi * rs / rr - 1.0) == pytest.approx(p, rel=1e-12)
+        _, rr_paper, _, _ = M.eos_update(phi * rs, start * rs, M.bulk_modulus(start), rs)
+        # |p|/K is 0.3 % (compression) and 2.4 % (tension) here; K differs between phi and
+        # phi' by gamma |p|/K, so phi' moves by ~ gamma (p/K)^2: < 1 %
+        assert rr == pytest.approx(rr_paper, rel=1e-2) and rr != rr_paper
