@@ -55,11 +55,10 @@ def _find(ukeys, key):
 
 
 @nb.njit(parallel=True, cache=True)
-def _build(x, keys, dims, r_list, half):
-    ukeys, start = _cell_ranges(keys)
+def _neighbour_cells(ukeys, dims):
+    # the occupied cells among the 27 around every occupied cell, in ascending cell order
+    # (keys ascend with ox, then oy, then oz), found once per cell by binary search
     nc = ukeys.shape[0]
-    n = x.shape[0]
-    # neighbour cells of every occupied cell (27 at most), found once per cell
     ncell = np.full((nc, 27), -1, np.int64)
     d1 = dims[1]
     d2 = dims[2]
@@ -85,48 +84,90 @@ def _build(x, keys, dims, r_list, half):
                     if f >= 0:
                         ncell[c, m] = f
                         m += 1
-    r2 = r_list * r_list
-    count = np.zeros(n + 1, np.int64)
-    _scan(x, start, ncell, r2, half, count, np.empty(0, np.int32), False)  # count
-    offs = np.cumsum(count)
-    idx = np.empty(offs[n], np.int32)
-    _scan(x, start, ncell, r2, half, offs, idx, True)  # fill
-    return offs, idx
+    return ncell
+
+
+@nb.njit(cache=True)
+def _candidate_slots(start, ncell, half):
+    # slot of every particle in the scratch buffer: room for all its candidates (the
+    # particles of its (forward) neighbour cells), so one distance pass can fill it
+    n = start[start.shape[0] - 1]
+    slot = np.empty(n + 1, np.int64)
+    slot[0] = 0
+    for c in range(start.shape[0] - 1):
+        room = 0
+        for m in range(ncell.shape[1]):
+            f = ncell[c, m]
+            if f < 0:
+                break
+            if half and f < c:
+                continue
+            room += start[f + 1] - start[f]
+        for i in range(start[c], start[c + 1]):
+            slot[i + 1] = slot[i] + room
+    return slot
 
 
 @nb.njit(parallel=True, cache=True)
-def _scan(x, start, ncell, r2, half, offs, idx, fill):
-    """Visit all pairs closer than sqrt(r2).  Counting pass (fill False): offs[i + 1] =
-    number of neighbours of i.  Fill pass: idx[offs[i]:offs[i + 1]] = neighbours of i."""
+def _scan(x, start, ncell, r2, half, slot, scratch, count):
+    """One distance pass: the neighbours of i go to scratch[slot[i]:], ascending in j.
+    Half lists visit only cells f >= c (particles are sorted by cell, so j > i lies there
+    and in the own cell after i): half the candidates of a full scan."""
     for c in nb.prange(start.shape[0] - 1):
         for i in range(start[c], start[c + 1]):
-            p = offs[i] if fill else 0
+            xi = x[i, 0]
+            yi = x[i, 1]
+            zi = x[i, 2]
+            p = slot[i]
             for m in range(ncell.shape[1]):
                 f = ncell[c, m]
                 if f < 0:
                     break
-                for j in range(start[f], start[f + 1]):
-                    if j == i or (half and j < i):
-                        continue
-                    dx = x[i, 0] - x[j, 0]
-                    dy = x[i, 1] - x[j, 1]
-                    dz = x[i, 2] - x[j, 2]
-                    if dx * dx + dy * dy + dz * dz < r2:
-                        if fill:
-                            idx[p] = j
+                if half and f < c:
+                    continue
+                j0 = i + 1 if (half and f == c) else start[f]
+                for j in range(j0, start[f + 1]):
+                    dx = xi - x[j, 0]
+                    dy = yi - x[j, 1]
+                    dz = zi - x[j, 2]
+                    if dx * dx + dy * dy + dz * dz < r2 and j != i:
+                        scratch[p] = j
                         p += 1
-            if not fill:
-                offs[i + 1] = p
+            count[i] = p - slot[i]
+
+
+@nb.njit(parallel=True, cache=True)
+def _compact(slot, scratch, count, offs, idx):
+    for i in nb.prange(count.shape[0]):
+        a = offs[i]
+        b = slot[i]
+        for k in range(count[i]):
+            idx[a + k] = scratch[b + k]
 
 
 def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float,
-               half: bool = False):
+               half: bool = False, scratch: np.ndarray | None = None):
     """CSR list (offsets[N+1], indices) of all pairs with |x_i - x_j| < r_list; with
-    ``half`` only j > i (each pair once).
+    ``half`` only j > i (each pair once).  Each particle's neighbours ascend in index.
 
     ``x_sorted`` must already be in the order returned by :func:`cell_order` with cell size
-    r_list."""
-    return _build(x_sorted, keys_sorted, np.asarray(dims, np.int64), float(r_list), half)
+    r_list.  ``scratch``: an int32 work array to reuse between builds (grown when short);
+    the one used is returned as a third value when given."""
+    ukeys, start = _cell_ranges(keys_sorted)
+    ncell = _neighbour_cells(ukeys, np.asarray(dims, np.int64))
+    slot = _candidate_slots(start, ncell, half)
+    need = int(slot[-1])
+    keep = scratch is not None
+    if scratch is None or scratch.size < need:
+        scratch = np.empty(int(need * 1.25) + 1 if keep else need, np.int32)
+    n = x_sorted.shape[0]
+    count = np.empty(n, np.int64)
+    _scan(x_sorted, start, ncell, float(r_list) ** 2, half, slot, scratch, count)
+    offs = np.zeros(n + 1, np.int64)
+    np.cumsum(count, out=offs[1:])
+    idx = np.empty(offs[n], np.int32)
+    _compact(slot, scratch, count, offs, idx)
+    return (offs, idx, scratch) if keep else (offs, idx)
 
 
 @nb.njit(cache=True)
@@ -172,6 +213,7 @@ class VerletList:
         self.indices = None
         self.x_built = None
         self.builds = 0
+        self._scratch = np.empty(0, np.int32)  # candidate slots, kept between builds
 
     def needs_rebuild(self, x: np.ndarray) -> bool:
         if self.offsets is None or self.x_built.shape != x.shape:
@@ -183,7 +225,8 @@ class VerletList:
         per-particle array (x included) before using the list."""
         order, keys, dims = cell_order(x, self.r_list)
         xs = np.ascontiguousarray(x[order])
-        self.offsets, self.indices = build_list(xs, keys, dims, self.r_list, self.half)
+        self.offsets, self.indices, self._scratch = build_list(
+            xs, keys, dims, self.r_list, self.half, self._scratch)
         self.x_built = xs.copy()
         self.builds += 1
         return order

@@ -251,6 +251,10 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     from .simulation import run_collision
 
     if threads:
+        top = numba.config.NUMBA_NUM_THREADS
+        if not 1 <= threads <= top:
+            raise ValueError(f"threads={threads} is outside [1, {top}] (numba's thread pool, "
+                             "NUMBA_NUM_THREADS)")
         numba.set_num_threads(threads)
     path = record_path(sc, tier, root)
     t0 = time.perf_counter()

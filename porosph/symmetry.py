@@ -138,8 +138,8 @@ class GhostIntegrator(Integrator):
         order, keys, dims = cell_order(X, nl.r_list)
         self._src = np.ascontiguousarray(src[order])
         self._image = np.ascontiguousarray(image[order])
-        nl.offsets, nl.indices = build_list(np.ascontiguousarray(X[order]), keys, dims,
-                                            nl.r_list, False)
+        nl.offsets, nl.indices, nl._scratch = build_list(
+            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl._scratch)
         nl.builds += 1
         self._built = P.x.copy()
         self.ghost_count = len(src) - P.n
