@@ -35,6 +35,11 @@ def _add_run(sub):
     p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
                    help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
     p.add_argument("--out", type=Path, default=None, help="directory for record and snapshots")
+    p.add_argument("--checkpoint", type=Path, default=None, metavar="FILE.npz",
+                   help="3-D runs: keep the run's state in FILE (every 10 min and on "
+                        "--max-wall); started again with the same FILE, the run continues")
+    p.add_argument("--max-wall", type=float, default=None, metavar="S",
+                   help="stop after S seconds of wall time (with --checkpoint: pause)")
     p.add_argument("--dry-run", action="store_true", help="build the scene only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="numba threads")
@@ -84,11 +89,16 @@ def cmd_run(args) -> int:
                             check_interval=args.check_interval,
                             stop_on_fragmentation=not args.no_stop, snapshot_path=snap,
                             snapshot_interval=args.snapshot_interval, progress=not args.quiet,
-                            early_stop=args.early_stop)
+                            early_stop=args.early_stop, max_wall_s=args.max_wall,
+                            checkpoint_path=args.checkpoint)
     if args.out is not None:
         io.write_json_atomic(args.out / (record_stem(scene.params) + ".json"), rec)
     print(io.dumps(rec))
-    if rec.get("simulated"):
+    if rec.get("stop_reason") == "paused":
+        print(f"porosph: {rec['name']} paused at t = {rec['t_stop']:.4f} s after "
+              f"{rec['steps']} steps; run again with --checkpoint {args.checkpoint} to "
+              "continue", file=sys.stderr)
+    elif rec.get("simulated"):
         verdict = "growth" if rec["growth"] else "fragmentation"
         print(f"porosph: {rec['name']} at {args.spacing_mm:g} mm: {verdict} "
               f"(m1 = {rec['m1']:.3f} kg vs m_t = {rec['m_t']:.3f} kg, "

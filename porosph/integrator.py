@@ -13,7 +13,7 @@ artificial-viscosity term), and dt <= 0.25 sqrt(h / max|a|).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numba as nb
 import numpy as np
@@ -234,6 +234,45 @@ class Integrator:
         equations.artificial_stress_forces(self._D, self._R, self.nlist.offsets,
                                            self.nlist.indices, self.h, self.kind, self._w_dp,
                                            self.pairs == "half", self.acc, self.dua)
+
+    # -- checkpoints ----------------------------------------------------------------
+    _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
+
+    def _check_3d(self):
+        if type(self) is not Integrator:
+            raise ValueError(f"checkpoints are implemented for 3-D scenes only, not "
+                             f"{type(self).__name__}")
+
+    def checkpoint_state(self) -> dict:
+        """Everything the next step reads, as plain arrays: the particles, the rates of the
+        last evaluation (the next half kick uses them), the positions at the last list build
+        and the clock.  :meth:`restore_state` continues bit for bit."""
+        self._check_3d()
+        d = {f"P_{f.name}": getattr(self.P, f.name) for f in fields(self.P)}
+        d.update({k: getattr(self, k) for k in self._RATES})
+        d["x_built"] = self.nlist.x_built
+        d["clock"] = np.array([self.t, self.steps, self.dt, self.nlist.builds], float)
+        return d
+
+    def restore_state(self, d) -> None:
+        """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
+        self._check_3d()
+        if d["P_x"].shape != self.P.x.shape:
+            raise ValueError(f"checkpoint of {d['P_x'].shape[0]} particles, scene has "
+                             f"{self.P.n}")
+        for f in fields(self.P):
+            setattr(self.P, f.name, np.ascontiguousarray(d[f"P_{f.name}"]))
+        for k in self._RATES:
+            setattr(self, k, np.ascontiguousarray(d[k]))
+        # the list of the last build: its positions are cell-sorted in the current order,
+        # so the rebuild's permutation is the identity and the list is the same
+        order = self.nlist.rebuild(np.ascontiguousarray(d["x_built"]))
+        if not np.array_equal(order, np.arange(self.P.n)):
+            raise ValueError("checkpoint positions at the last build are not cell-sorted")
+        self._bounds = None
+        t, steps, dt, builds = d["clock"]
+        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
+        self.nlist.builds = int(builds)
 
     def state(self):
         """(particles, pressures) of the whole body, for analysis and snapshots (symmetry

@@ -237,8 +237,12 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
                  early_stop: bool = True, settings: dict | None = None,
-                 material: dict | None = None) -> dict:
+                 material: dict | None = None, checkpoint: bool = False) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
+
+    ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
+    not committed) and, with ``max_wall_s``, pause there instead of failing: no record is
+    written for a paused run (status 'paused'); calling again continues it.
 
     ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
     every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
@@ -262,10 +266,14 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
         ns = NumericalSettings(**(settings or {}))
         scene = scene_of(sc, tier, ns.h_factor)
         from .material import MaterialVariant
+        ck = path.with_suffix(".ckpt.npz") if checkpoint else None
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
-                            early_stop=early_stop, material=MaterialVariant(**(material or {})))
+                            early_stop=early_stop, material=MaterialVariant(**(material or {})),
+                            checkpoint_path=ck)
         rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
             else rec["stop_reason"]
+        if rec["status"] == "paused":
+            return rec
     except Exception as e:  # recorded, and the sweep goes on
         rec = dict(status="failed", error=f"{type(e).__name__}: {e}",
                    traceback=traceback.format_exc(), wall_s=time.perf_counter() - t0,

@@ -1,9 +1,12 @@
 """Run control for collision scenes: stop rules, progress, snapshots, result records."""
 from __future__ import annotations
 
+import json
 import math
+import os
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -98,6 +101,24 @@ class DecisionRule:
         return None
 
 
+def save_checkpoint_file(path: Path, integ, loop: dict) -> None:
+    """Integrator state (arrays) and run-loop state (JSON) in one .npz, written atomically."""
+    arrays = integ.checkpoint_state()
+    arrays["loop"] = np.array(json.dumps(loop))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path, integ) -> dict:
+    """Restore the integrator from a checkpoint; returns the run-loop state."""
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    integ.restore_state(arrays)
+    return json.loads(str(arrays["loop"]))
+
+
 def dry_record(scene: CollisionScene, settings: NumericalSettings) -> dict:
     """The record of a scene before any simulation (``--dry-run``)."""
     return dict(name=scenario_name(scene.params), params=scene.params,
@@ -126,7 +147,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                   snapshot_interval: float | None = None, progress: bool = True,
                   max_wall_s: float | None = None, link_factor: float = 1.0,
                   early_stop: bool = False, rule: DecisionRule | None = None,
-                  material=None) -> dict:
+                  material=None, checkpoint_path=None, checkpoint_every_s: float = 600.0,
+                  stop_after_steps: int | None = None) -> dict:
     """Simulate a collision and return its result record (a JSON-able dict).
 
     Stops at ``t_end`` or, with ``stop_on_fragmentation``, as soon as the largest fragment
@@ -134,7 +156,13 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     friends-of-friends groups with linking length ``link_factor`` x kernel support 2h.
     The growth decision of ``rule`` (:class:`DecisionRule`) is always evaluated and
     recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there.
-    ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's)."""
+    ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's).
+
+    ``checkpoint_path`` (3-D scenes): the run's whole state is written there (atomically)
+    every ``checkpoint_every_s`` of wall time and when it stops at ``max_wall_s`` or after
+    ``stop_after_steps`` steps of this call (stop_reason 'paused'); a run started with an
+    existing checkpoint continues from it bit for bit (wall_s counts every part); the file
+    is removed when the run ends.  For runs longer than a session."""
     from tqdm.auto import tqdm
 
     settings = settings or NumericalSettings()
@@ -168,6 +196,27 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     stop_reason = "t_end"
     dts = []
     updates = 0
+    ckpt = Path(checkpoint_path) if checkpoint_path else None
+    if ckpt and writer:
+        raise ValueError("checkpoint_path cannot be combined with snapshot_path")
+    if ckpt and ckpt.exists():
+        loop = load_checkpoint(ckpt, integ)
+        same = json.loads(json.dumps(dict(settings=rec["settings"], material=asdict(material))))
+        if loop["name"] != rec["name"] or {k: loop[k] for k in same} != same:
+            raise ValueError(f"checkpoint {ckpt} is of {loop['name']} with other settings or "
+                             f"material, not of {rec['name']}")
+        history, decided, quiet_since = loop["history"], loop["decided"], loop["quiet_since"]
+        next_check, dts, updates = loop["next_check"], loop["dts"], loop["updates"]
+        wall0 -= loop["elapsed"]
+
+    def save_checkpoint():
+        save_checkpoint_file(ckpt, integ, dict(
+            name=rec["name"], settings=rec["settings"], material=asdict(material),
+            history=history, decided=decided,
+            quiet_since=quiet_since, next_check=next_check, dts=dts, updates=updates,
+            elapsed=time.perf_counter() - wall0))
+    last_ckpt = time.perf_counter()
+    steps_here = 0
 
     def record_state():
         P, _ = integ.state()
@@ -191,11 +240,15 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history["f_phi55"].append(float(P.m[phi > 0.55].sum() / P.m.sum()))
         return masses, ranked
 
-    bar = tqdm(total=t_end, unit="s", desc=rec["name"], disable=not progress,
+    bar = tqdm(total=t_end, initial=integ.t, unit="s", desc=rec["name"], disable=not progress,
                bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
     try:
         while integ.t < t_end - 1e-12:
+            if ckpt and stop_after_steps is not None and steps_here >= stop_after_steps:
+                stop_reason = "paused"
+                break
             dt = integ.step()
+            steps_here += 1
             updates += integ.P.n
             dts.append(dt)
             bar.update(dt)
@@ -228,8 +281,17 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
             if max_wall_s is not None and time.perf_counter() - wall0 > max_wall_s:
                 stop_reason = "wall_limit"
                 break
+            if ckpt and time.perf_counter() - last_ckpt > checkpoint_every_s:
+                save_checkpoint()
+                last_ckpt = time.perf_counter()
     finally:
         bar.close()
+    if ckpt:
+        if stop_reason in ("wall_limit", "paused"):
+            save_checkpoint()
+            stop_reason = "paused"
+        elif ckpt.exists():
+            ckpt.unlink()
     wall = time.perf_counter() - wall0
     P, p_full = integ.state()
     finite = bool(np.isfinite(P.x).all() and np.isfinite(P.v).all())

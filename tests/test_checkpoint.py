@@ -1,0 +1,49 @@
+"""A run paused with a checkpoint and continued gives the uninterrupted run's record."""
+import numpy as np
+import pytest
+
+from porosph.scenes import collision
+from porosph.simulation import run_collision
+
+
+def _scene():
+    return collision(0.02, 0.012, 0.35, 8.0, 0.004)
+
+
+def test_checkpoint_resume_is_bit_identical(tmp_path):
+    kw = dict(t_end=0.004, check_interval=0.001, progress=False, early_stop=False)
+    full = run_collision(_scene(), **kw)
+    ck = tmp_path / "run.npz"
+    part = run_collision(_scene(), checkpoint_path=ck, stop_after_steps=37, **kw)
+    assert part["stop_reason"] == "paused" and part["steps"] == 37 and ck.exists()
+    part2 = run_collision(_scene(), checkpoint_path=ck, stop_after_steps=41, **kw)
+    assert part2["stop_reason"] == "paused" and part2["steps"] == 78
+    done = run_collision(_scene(), checkpoint_path=ck, **kw)
+    assert not ck.exists()  # removed when the run ends
+    assert done["steps"] == full["steps"] and done["stop_reason"] == full["stop_reason"]
+    for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max", "neighbour_builds"):
+        assert done[k] == full[k], k
+    assert done["energy"] == full["energy"]
+    for k, v in full["history"].items():
+        np.testing.assert_array_equal(done["history"][k], v, err_msg=k)
+
+
+def test_checkpoint_of_another_scene_is_refused(tmp_path):
+    ck = tmp_path / "run.npz"
+    run_collision(_scene(), t_end=0.004, progress=False, checkpoint_path=ck,
+                  stop_after_steps=3)
+    other = collision(0.02, 0.012, 0.35, 9.0, 0.004)
+    with pytest.raises(ValueError, match="checkpoint"):
+        run_collision(other, t_end=0.004, progress=False, checkpoint_path=ck)
+
+
+def test_paused_scenario_writes_no_record(tmp_path):
+    """run_scenario with checkpoint and a wall limit pauses: the sweep sees no record (so
+    it neither skips nor trusts a half-run), and the state waits beside the record path."""
+    from porosph import replication as rp
+    sc = rp.Scenario(0.35, 0.10, 0.06, 12.5)
+    rec = rp.run_scenario(sc, "x4", root=tmp_path, max_wall_s=0.5, checkpoint=True)
+    assert rec["status"] == "paused"
+    path = rp.record_path(sc, "x4", tmp_path)
+    assert not path.exists() and path.with_suffix(".ckpt.npz").exists()
+    assert rp.load_records("x4", tmp_path) == {}
