@@ -159,8 +159,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's).
 
     ``checkpoint_path`` (3-D scenes): the run's whole state is written there (atomically)
-    every ``checkpoint_every_s`` of wall time and when it stops at ``max_wall_s`` or after
-    ``stop_after_steps`` steps of this call (stop_reason 'paused'); a run started with an
+    every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
+    ``stop_after_steps`` of this call (stop_reason 'paused'); a run started with an
     existing checkpoint continues from it bit for bit (wall_s counts every part); the file
     is removed when the run ends.  For runs longer than a session."""
     from tqdm.auto import tqdm
@@ -215,7 +215,9 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
             history=history, decided=decided,
             quiet_since=quiet_since, next_check=next_check, dts=dts, updates=updates,
             elapsed=time.perf_counter() - wall0))
-    last_ckpt = time.perf_counter()
+    # the wall limit counts this call (a continued run's wall_s counts every call)
+    call0 = time.perf_counter() if ckpt else wall0
+    last_ckpt = call0
     steps_here = 0
 
     def record_state():
@@ -278,7 +280,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                     if early_stop:
                         stop_reason = "decided"
                         break
-            if max_wall_s is not None and time.perf_counter() - wall0 > max_wall_s:
+            if max_wall_s is not None and time.perf_counter() - call0 > max_wall_s:
                 stop_reason = "wall_limit"
                 break
             if ckpt and time.perf_counter() - last_ckpt > checkpoint_every_s:

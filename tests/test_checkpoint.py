@@ -47,3 +47,13 @@ def test_paused_scenario_writes_no_record(tmp_path):
     path = rp.record_path(sc, "x4", tmp_path)
     assert not path.exists() and path.with_suffix(".ckpt.npz").exists()
     assert rp.load_records("x4", tmp_path) == {}
+
+
+def test_wall_limit_counts_this_call_only(tmp_path):
+    """A continued run gets its own wall limit (the record's wall_s still sums every call)."""
+    ck = tmp_path / "run.npz"
+    kw = dict(t_end=0.004, progress=False, checkpoint_path=ck)
+    a = run_collision(_scene(), stop_after_steps=5, **kw)
+    b = run_collision(_scene(), stop_after_steps=5, max_wall_s=1e6, **kw)
+    assert b["stop_reason"] == "paused" and b["steps"] == 10
+    assert b["wall_s"] > a["wall_s"]
