@@ -88,43 +88,56 @@ def _neighbour_cells(ukeys, dims):
 
 
 @nb.njit(cache=True)
-def _candidate_slots(start, ncell, half):
+def _cells_to_visit(ncell, half):
+    # a half list looks only at the cells f >= c (particles are sorted by cell, so every
+    # j > i lies there); ascending order kept, rows padded with -1
+    if not half:
+        return ncell
+    vc = np.full(ncell.shape, -1, np.int64)
+    for c in range(ncell.shape[0]):
+        k = 0
+        for m in range(ncell.shape[1]):
+            f = ncell[c, m]
+            if f < 0:
+                break
+            if f >= c:
+                vc[c, k] = f
+                k += 1
+    return vc
+
+
+@nb.njit(cache=True)
+def _candidate_slots(start, vc):
     # slot of every particle in the scratch buffer: room for all its candidates (the
-    # particles of its (forward) neighbour cells), so one distance pass can fill it
+    # particles of the cells it visits), so one distance pass can fill it
     n = start[start.shape[0] - 1]
     slot = np.empty(n + 1, np.int64)
     slot[0] = 0
     for c in range(start.shape[0] - 1):
         room = 0
-        for m in range(ncell.shape[1]):
-            f = ncell[c, m]
-            if f < 0:
+        for m in range(vc.shape[1]):
+            if vc[c, m] < 0:
                 break
-            if half and f < c:
-                continue
-            room += start[f + 1] - start[f]
+            room += start[vc[c, m] + 1] - start[vc[c, m]]
         for i in range(start[c], start[c + 1]):
             slot[i + 1] = slot[i] + room
     return slot
 
 
 @nb.njit(parallel=True, cache=True)
-def _scan(x, start, ncell, r2, half, slot, scratch, count):
-    """One distance pass: the neighbours of i go to scratch[slot[i]:], ascending in j.
-    Half lists visit only cells f >= c (particles are sorted by cell, so j > i lies there
-    and in the own cell after i): half the candidates of a full scan."""
+def _scan(x, start, vc, r2, half, slot, scratch, count):
+    """One distance pass over the cells each cell visits (``vc``): the neighbours of i go
+    to scratch[slot[i]:], ascending in j; a half list starts its own cell after i."""
     for c in nb.prange(start.shape[0] - 1):
         for i in range(start[c], start[c + 1]):
             xi = x[i, 0]
             yi = x[i, 1]
             zi = x[i, 2]
             p = slot[i]
-            for m in range(ncell.shape[1]):
-                f = ncell[c, m]
+            for m in range(vc.shape[1]):
+                f = vc[c, m]
                 if f < 0:
                     break
-                if half and f < c:
-                    continue
                 j0 = i + 1 if (half and f == c) else start[f]
                 for j in range(j0, start[f + 1]):
                     dx = xi - x[j, 0]
@@ -154,15 +167,15 @@ def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: floa
     r_list.  ``scratch``: an int32 work array to reuse between builds (grown when short);
     the one used is returned as a third value when given."""
     ukeys, start = _cell_ranges(keys_sorted)
-    ncell = _neighbour_cells(ukeys, np.asarray(dims, np.int64))
-    slot = _candidate_slots(start, ncell, half)
+    vc = _cells_to_visit(_neighbour_cells(ukeys, np.asarray(dims, np.int64)), half)
+    slot = _candidate_slots(start, vc)
     need = int(slot[-1])
     keep = scratch is not None
     if scratch is None or scratch.size < need:
         scratch = np.empty(int(need * 1.25) + 1 if keep else need, np.int32)
     n = x_sorted.shape[0]
     count = np.empty(n, np.int64)
-    _scan(x_sorted, start, ncell, float(r_list) ** 2, half, slot, scratch, count)
+    _scan(x_sorted, start, vc, float(r_list) ** 2, half, slot, scratch, count)
     offs = np.zeros(n + 1, np.int64)
     np.cumsum(count, out=offs[1:])
     idx = np.empty(offs[n], np.int32)
