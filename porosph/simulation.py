@@ -199,6 +199,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     ckpt = Path(checkpoint_path) if checkpoint_path else None
     if ckpt and writer:
         raise ValueError("checkpoint_path cannot be combined with snapshot_path")
+    if ckpt:
+        integ._check_3d()  # refuse now, not at the first save ten minutes in
     if ckpt and ckpt.exists():
         loop = load_checkpoint(ckpt, integ)
         same = json.loads(json.dumps(dict(settings=rec["settings"], material=asdict(material))))

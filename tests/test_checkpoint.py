@@ -57,3 +57,9 @@ def test_wall_limit_counts_this_call_only(tmp_path):
     b = run_collision(_scene(), stop_after_steps=5, max_wall_s=1e6, **kw)
     assert b["stop_reason"] == "paused" and b["steps"] == 10
     assert b["wall_s"] > a["wall_s"]
+
+
+def test_checkpoint_refused_for_ghost_solvers(tmp_path):
+    scene = collision(0.02, 0.012, 0.35, 8.0, 0.004, geometry="axisym")
+    with pytest.raises(ValueError, match="3-D scenes only"):
+        run_collision(scene, t_end=0.004, progress=False, checkpoint_path=tmp_path / "a.npz")
