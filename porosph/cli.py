@@ -60,17 +60,13 @@ def _settings(args):
 
 
 def cmd_run(args) -> int:
-    import numba
-
     from . import io
+    from .integrator import set_threads
     from .scenes import collision
     from .simulation import dry_record, record_stem, run_collision
 
     if args.threads is not None:
-        if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"threads={args.threads} must be in "
-                             f"[1, {numba.config.NUMBA_NUM_THREADS}]")
-        numba.set_num_threads(args.threads)
+        set_threads(args.threads)
     settings = _settings(args)
     scene = collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
                       args.spacing_mm / 1000.0, lattice=args.lattice, anchor=args.anchor,

@@ -56,6 +56,15 @@ class NumericalSettings:
                 raise ValueError(f"{name}={val} is outside its valid range [{lo}, {hi}]")
 
 
+def set_threads(threads: int) -> None:
+    """numba threads for the kernels; a clear error outside numba's pool."""
+    top = nb.config.NUMBA_NUM_THREADS
+    if not 1 <= threads <= top:
+        raise ValueError(f"threads={threads} is outside [1, {top}] (numba's thread pool, "
+                         "NUMBA_NUM_THREADS)")
+    nb.set_num_threads(threads)
+
+
 @nb.njit(cache=True, inline="always")
 def _signal_modulus(rho, p, k_ref, rho_s, sigma_factor):
     # Bulk stiffness for the signal speed: the elastic line's K, or, for a particle on the
@@ -237,9 +246,11 @@ class Integrator:
 
     # -- checkpoints ----------------------------------------------------------------
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
+    #: the state below is all a step reads; solvers with more (ghost lists) set False
+    checkpointable = True
 
     def _check_3d(self):
-        if type(self) is not Integrator:
+        if not self.checkpointable:
             raise ValueError(f"checkpoints are implemented for 3-D scenes only, not "
                              f"{type(self).__name__}")
 

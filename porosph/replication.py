@@ -249,17 +249,11 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
-    import numba
-
-    from .integrator import NumericalSettings
+    from .integrator import NumericalSettings, set_threads
     from .simulation import run_collision
 
     if threads:
-        top = numba.config.NUMBA_NUM_THREADS
-        if not 1 <= threads <= top:
-            raise ValueError(f"threads={threads} is outside [1, {top}] (numba's thread pool, "
-                             "NUMBA_NUM_THREADS)")
-        numba.set_num_threads(threads)
+        set_threads(threads)
     path = record_path(sc, tier, root)
     t0 = time.perf_counter()
     try:

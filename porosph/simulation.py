@@ -201,6 +201,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         raise ValueError("checkpoint_path cannot be combined with snapshot_path")
     if ckpt:
         integ._check_3d()  # refuse now, not at the first save ten minutes in
+    elif stop_after_steps is not None:
+        raise ValueError("stop_after_steps pauses a run: it needs checkpoint_path")
     if ckpt and ckpt.exists():
         loop = load_checkpoint(ckpt, integ)
         same = json.loads(json.dumps(dict(settings=rec["settings"], material=asdict(material))))
@@ -248,7 +250,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
     try:
         while integ.t < t_end - 1e-12:
-            if ckpt and stop_after_steps is not None and steps_here >= stop_after_steps:
+            if stop_after_steps is not None and steps_here >= stop_after_steps:
                 stop_reason = "paused"
                 break
             dt = integ.step()

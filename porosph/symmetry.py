@@ -102,6 +102,7 @@ class GhostIntegrator(Integrator):
     ``POS_SIGN[k]``) of every row of the sorted list."""
 
     mirror_axes: tuple = ()
+    checkpointable = False  # the ghost list and its anchors are not in checkpoint_state
 
     def __init__(self, particles, spacing, settings=None, **kw):
         if kw.get("pairs", "full") != "full":

@@ -50,13 +50,21 @@ def test_paused_scenario_writes_no_record(tmp_path):
 
 
 def test_wall_limit_counts_this_call_only(tmp_path):
-    """A continued run gets its own wall limit (the record's wall_s still sums every call)."""
+    """A continued run gets its own wall limit, while the record's wall_s sums every call.
+
+    The limit is set below the first call's wall time: counted over the whole run it would
+    pause the continued call after its first step, counted per call it lets both steps run."""
+    import time
     ck = tmp_path / "run.npz"
     kw = dict(t_end=0.004, progress=False, checkpoint_path=ck)
     a = run_collision(_scene(), stop_after_steps=5, **kw)
-    b = run_collision(_scene(), stop_after_steps=5, max_wall_s=1e6, **kw)
-    assert b["stop_reason"] == "paused" and b["steps"] == 10
-    assert b["wall_s"] > a["wall_s"]
+    t0 = time.perf_counter()
+    b = run_collision(_scene(), stop_after_steps=2, max_wall_s=0.9 * a["wall_s"], **kw)
+    own = time.perf_counter() - t0
+    assert b["stop_reason"] == "paused" and b["steps"] == 7
+    assert b["wall_s"] > own + 0.5 * a["wall_s"]  # the first call's time is carried over
+    with pytest.raises(ValueError, match="checkpoint_path"):
+        run_collision(_scene(), t_end=0.004, progress=False, stop_after_steps=3)
 
 
 def test_checkpoint_refused_for_ghost_solvers(tmp_path):
