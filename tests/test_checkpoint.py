@@ -52,17 +52,24 @@ def test_paused_scenario_writes_no_record(tmp_path):
 def test_wall_limit_counts_this_call_only(tmp_path):
     """A continued run gets its own wall limit, while the record's wall_s sums every call.
 
-    The limit is set below the first call's wall time: counted over the whole run it would
-    pause the continued call after its first step, counted per call it lets both steps run."""
-    import time
+    The first call's recorded time is set to 100 s in its checkpoint (as if it had run that
+    long) and the continued call gets a 50 s limit: counted over the whole run it would
+    pause after its first step, counted per call both steps run; and the 100 s must show
+    in wall_s. (Timing two real calls against each other was flaky on a loaded machine.)"""
+    import json
     ck = tmp_path / "run.npz"
     kw = dict(t_end=0.004, progress=False, checkpoint_path=ck)
     a = run_collision(_scene(), stop_after_steps=5, **kw)
-    t0 = time.perf_counter()
-    b = run_collision(_scene(), stop_after_steps=2, max_wall_s=0.9 * a["wall_s"], **kw)
-    own = time.perf_counter() - t0
+    assert a["wall_s"] < 50
+    with np.load(ck) as z:
+        arrays = {k: z[k] for k in z.files}
+    loop = json.loads(str(arrays["loop"]))
+    loop["elapsed"] = 100.0
+    arrays["loop"] = np.array(json.dumps(loop))
+    np.savez(ck, **arrays)
+    b = run_collision(_scene(), stop_after_steps=2, max_wall_s=50.0, **kw)
     assert b["stop_reason"] == "paused" and b["steps"] == 7
-    assert b["wall_s"] > own + 0.5 * a["wall_s"]  # the first call's time is carried over
+    assert 100.0 <= b["wall_s"] < 150.0  # the first call's time is carried over
     with pytest.raises(ValueError, match="checkpoint_path"):
         run_collision(_scene(), t_end=0.004, progress=False, stop_after_steps=3)
 
