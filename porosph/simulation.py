@@ -8,6 +8,7 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numba as nb
 import numpy as np
 
 from . import diagnostics as dg
@@ -212,13 +213,23 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history, decided, quiet_since = loop["history"], loop["decided"], loop["quiet_since"]
         next_check, dts, updates = loop["next_check"], loop["dts"], loop["updates"]
         wall0 -= loop["elapsed"]
+        # the calls so far (threads change the summation order: same physics, not the
+        # same bits); a checkpoint written before this was kept has one unknown call
+        calls = loop.get("calls") or [dict(threads=None, steps=integ.steps,
+                                            wall_s=loop["elapsed"])]
+    else:
+        calls = []
+
+    def calls_so_far():
+        return calls + [dict(threads=int(nb.get_num_threads()), steps=steps_here,
+                             wall_s=time.perf_counter() - call0)]
 
     def save_checkpoint():
         save_checkpoint_file(ckpt, integ, dict(
             name=rec["name"], settings=rec["settings"], material=asdict(material),
             history=history, decided=decided,
             quiet_since=quiet_since, next_check=next_check, dts=dts, updates=updates,
-            elapsed=time.perf_counter() - wall0))
+            elapsed=time.perf_counter() - wall0, calls=calls_so_far()))
     # the wall limit counts this call (a continued run's wall_s counts every call)
     call0 = time.perf_counter() if ckpt else wall0
     last_ckpt = call0
@@ -328,6 +339,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         history=history, snapshot=str(snapshot_path) if snapshot_path else None,
         early_stop=bool(early_stop), decision_rule=asdict(rule), t_decided=decided["t"],
         m1_decided=decided["m1"], wall_s_decided=decided["wall_s"])
+    if ckpt:
+        rec["calls"] = calls_so_far()  # each part of a checkpointed run: threads, steps, wall
     if not material.is_paper:
         rec["material"] = asdict(material)
     return rec

@@ -24,6 +24,10 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
     for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max", "neighbour_builds"):
         assert done[k] == full[k], k
     assert done["energy"] == full["energy"]
+    # the record lists its three parts: steps add up, each call's threads are known
+    assert [c["steps"] for c in done["calls"]] == [37, 41, full["steps"] - 78]
+    assert all(c["threads"] >= 1 and c["wall_s"] > 0 for c in done["calls"])
+    assert "calls" not in full
     for k, v in full["history"].items():
         np.testing.assert_array_equal(done["history"][k], v, err_msg=k)
 
