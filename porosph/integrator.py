@@ -21,9 +21,9 @@ import numpy as np
 from . import equations
 from .kernels import SUPPORT, kernel_id
 from .kernels import w as w_kernel
-from .material import (RHO_S, MaterialVariant, compaction_strength_nb,
-                       compressive_strength_slope_nb, eos_trial,
-                       eos_update, j2_invariant, von_mises_factor, yield_strength_nb)
+from .material import (RHO_S, MaterialVariant, compressive_strength_slope_from,
+                       eos_trial_from, eos_update_from, j2_invariant, strengths_nb,
+                       von_mises_factor)
 from .neighbours import VerletList
 from .particles import Particles
 
@@ -66,14 +66,13 @@ def set_threads(threads: int) -> None:
 
 
 @nb.njit(cache=True, inline="always")
-def _signal_modulus(rho, p, k_ref, rho_s, sigma_factor):
+def _signal_modulus(phi, p, k_ref, sigma_paper, sigma_eos):
     # Bulk stiffness for the signal speed: the elastic line's K, or, for a particle on the
     # compressive yield surface, its tangent phi Sigma'(phi) if larger (it is, close to
     # phi2).  Elastic particles never feel the yield surface's steep end.
-    phi = rho / rho_s
-    if p < compaction_strength_nb(phi, sigma_factor):
+    if p < sigma_eos:
         return k_ref
-    kp = phi * compressive_strength_slope_nb(phi)
+    kp = phi * compressive_strength_slope_from(phi, sigma_paper)
     return k_ref if k_ref > kp else kp
 
 
@@ -84,13 +83,14 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_fact
     packs everything the pair loop reads about particle j into row j of D."""
     for i in nb.prange(rho.shape[0]):
         r = rho[i]
-        p = eos_trial(r, rho_ref[i], k_ref[i], rho_s, sigma_factor)
-        y = yield_strength_nb(r / rho_s, shear_factor)
+        phi = r / rho_s
+        sig, sig_eos, t, y = strengths_nb(phi, sigma_factor, shear_factor)
+        p = eos_trial_from(r, rho_ref[i], k_ref[i], sig_eos, t)
         f = von_mises_factor(j2_invariant(s_in[i]), y, radial_return)
         for q in range(6):
             s_out[i, q] = f * s_in[i, q]
         mu[i] = shear_to_bulk * k_ref[i]
-        c = math.sqrt((_signal_modulus(r, p, k_ref[i], rho_s, sigma_factor)
+        c = math.sqrt((_signal_modulus(phi, p, k_ref[i], sig, sig_eos)
                        + 4.0 / 3.0 * mu[i]) / r)
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
 
@@ -140,10 +140,10 @@ def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor
             radial_return, tension_update, yield_modulus):
     """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
     for i in nb.prange(rho.shape[0]):
-        p[i], rho_ref[i], k_ref[i], regime[i] = eos_update(rho[i], rho_ref[i], k_ref[i], rho_s,
-                                                           sigma_factor, tension_update,
-                                                           yield_modulus)
-        y = yield_strength_nb(rho[i] / rho_s, shear_factor)
+        # the strengths at the committed density, once (they serve the EOS and von Mises)
+        _, sig_eos, t, y = strengths_nb(rho[i] / rho_s, sigma_factor, shear_factor)
+        p[i], rho_ref[i], k_ref[i], regime[i] = eos_update_from(
+            rho[i], rho_ref[i], k_ref[i], rho_s, sig_eos, t, tension_update, yield_modulus)
         f = von_mises_factor(j2_invariant(s[i]), y, radial_return)
         if f < 1.0:
             for q in range(6):

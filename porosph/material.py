@@ -64,13 +64,18 @@ compressive_strength_nb = nb.njit(cache=True)(_compressive_strength)
 tensile_strength_nb = nb.njit(cache=True)(_tensile_strength)
 
 
+@nb.njit(cache=True, inline="always")
+def compressive_strength_slope_from(phi, sigma):
+    """d Sigma / d phi from Sigma(phi) itself (hot loops have it already)."""
+    if phi >= PHI_2 or phi <= PHI_1:
+        return 0.0
+    return sigma * _EXPONENT * (1.0 / (phi - PHI_1) + 1.0 / (PHI_2 - phi))
+
+
 @nb.njit(cache=True)
 def compressive_strength_slope_nb(phi):
     """d Sigma / d phi, for the signal speed on the compressive yield surface."""
-    if phi >= PHI_2 or phi <= PHI_1:
-        return 0.0
-    return (compressive_strength_nb(phi) * _EXPONENT
-            * (1.0 / (phi - PHI_1) + 1.0 / (PHI_2 - phi)))
+    return compressive_strength_slope_from(phi, compressive_strength_nb(phi))
 
 
 @nb.njit(cache=True)
@@ -203,6 +208,29 @@ def yield_strength_nb(phi, shear_factor):
     return shear_factor * shear_strength_nb(phi)
 
 
+@nb.njit(cache=True, inline="always")
+def strengths_nb(phi, sigma_factor, shear_factor):
+    """(Sigma_paper, Sigma_EOS, T, Y) at phi with one evaluation of each strength law: the
+    hot loops need all of them for every particle, and the power laws dominate their cost.
+    Identical, bit for bit, to compressive_strength_nb, compaction_strength_nb,
+    tensile_strength_nb and yield_strength_nb called one by one."""
+    sig = compressive_strength_nb(phi)
+    t = tensile_strength_nb(phi)
+    if sigma_factor == 1.0:
+        sig_eos = sig
+    elif math.isinf(sigma_factor):
+        sig_eos = math.inf
+    else:
+        sig_eos = sigma_factor * sig
+    if shear_factor == 1.0:
+        y = math.sqrt(sig * abs(t))
+    elif math.isinf(shear_factor):
+        y = math.inf
+    else:
+        y = shear_factor * math.sqrt(sig * abs(t))
+    return sig, sig_eos, t, y
+
+
 @dataclass(frozen=True)
 class MaterialVariant:
     """Departures from the paper's material model, for hypothesis tests only (records of
@@ -256,11 +284,16 @@ def eos_trial(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0):
     """Pressure of a state without moving its reference: the elastic trial clamped to
     [T(phi), Sigma(phi)].  Used for predicted (not yet committed) states."""
     phi = rho / rho_s
+    return eos_trial_from(rho, rho_ref, k_ref, compaction_strength_nb(phi, sigma_factor),
+                          tensile_strength_nb(phi))
+
+
+@nb.njit(cache=True, inline="always")
+def eos_trial_from(rho, rho_ref, k_ref, sigma, t):
+    """:func:`eos_trial` given the strengths Sigma (as the EOS uses it) and T at phi."""
     p = k_ref * (rho / rho_ref - 1.0)
-    sigma = compaction_strength_nb(phi, sigma_factor)
     if p > sigma:
         return sigma
-    t = tensile_strength_nb(phi)
     if p < t:
         return t
     return p
@@ -292,12 +325,17 @@ def eos_update(rho, rho_ref, k_ref, rho_s, sigma_factor=1.0, tension_update=True
     ``tension_update`` and ``yield_modulus``: the hypothesis-test rules of MaterialVariant
     (defaults: the paper's)."""
     phi = rho / rho_s
+    return eos_update_from(rho, rho_ref, k_ref, rho_s, compaction_strength_nb(phi, sigma_factor),
+                           tensile_strength_nb(phi), tension_update, yield_modulus)
+
+
+@nb.njit(cache=True, inline="always")
+def eos_update_from(rho, rho_ref, k_ref, rho_s, sigma, t, tension_update, yield_modulus):
+    """:func:`eos_update` given the strengths Sigma (as the EOS uses it) and T at phi."""
     p = k_ref * (rho / rho_ref - 1.0)
-    sigma = compaction_strength_nb(phi, sigma_factor)
     if p > sigma:
         rr, kk = _line_through(rho, sigma, rho_ref, rho_s, yield_modulus)
         return sigma, rr, kk, PLASTIC_COMPRESSION
-    t = tensile_strength_nb(phi)
     if p < t:
         if not tension_update:
             return t, rho_ref, k_ref, PLASTIC_TENSION

@@ -1,4 +1,6 @@
 """The porosity model against the paper's formulas and reference values."""
+import math
+
 import numpy as np
 import pytest
 
@@ -250,3 +252,21 @@ def test_reference_rule_variants_for_the_eos_hypotheses():
         # |p|/K is 0.3 % (compression) and 2.4 % (tension) here; K differs between phi and
         # phi' by gamma |p|/K, so phi' moves by ~ gamma (p/K)^2: < 1 %
         assert rr == pytest.approx(rr_paper, rel=1e-2) and rr != rr_paper
+
+
+@pytest.mark.parametrize("sigma_factor,shear_factor", [(1.0, 1.0), (2.0, 3.0),
+                                                       (math.inf, math.inf), (0.5, 1.0)])
+def test_strengths_in_one_pass_equal_the_laws_one_by_one(sigma_factor, shear_factor):
+    """The hot loops' one-pass strengths are the paper's laws bit for bit (phi below phi1,
+    through the band, at and beyond phi2), so using them cannot move a record."""
+    from porosph.material import (compaction_strength_nb, compressive_strength_nb,
+                                  compressive_strength_slope_from,
+                                  compressive_strength_slope_nb, strengths_nb,
+                                  tensile_strength_nb, yield_strength_nb)
+    for phi in np.concatenate([np.linspace(0.05, 0.62, 401), [0.12, 0.58]]):
+        sig, sig_eos, t, y = strengths_nb(phi, sigma_factor, shear_factor)
+        assert sig == compressive_strength_nb(phi)
+        assert sig_eos == compaction_strength_nb(phi, sigma_factor)
+        assert t == tensile_strength_nb(phi)
+        assert y == yield_strength_nb(phi, shear_factor)
+        assert compressive_strength_slope_from(phi, sig) == compressive_strength_slope_nb(phi)
