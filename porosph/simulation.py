@@ -220,9 +220,11 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     else:
         calls = []
 
+    commit_here = provenance()["git_commit"] if ckpt else None
+
     def calls_so_far():
         return calls + [dict(threads=int(nb.get_num_threads()), steps=steps_here,
-                             wall_s=time.perf_counter() - call0)]
+                             wall_s=time.perf_counter() - call0, git_commit=commit_here)]
 
     def save_checkpoint():
         save_checkpoint_file(ckpt, integ, dict(

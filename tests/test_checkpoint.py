@@ -26,7 +26,8 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
     assert done["energy"] == full["energy"]
     # the record lists its three parts: steps add up, each call's threads are known
     assert [c["steps"] for c in done["calls"]] == [37, 41, full["steps"] - 78]
-    assert all(c["threads"] >= 1 and c["wall_s"] > 0 for c in done["calls"])
+    assert all(c["threads"] >= 1 and c["wall_s"] > 0 and c["git_commit"]
+               for c in done["calls"])
     assert "calls" not in full
     for k, v in full["history"].items():
         np.testing.assert_array_equal(done["history"][k], v, err_msg=k)
