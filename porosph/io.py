@@ -62,6 +62,7 @@ def write_json_atomic(path: str | os.PathLike, record: dict) -> Path:
             f.write(dumps(record))
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a record is for everyone to read
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -62,6 +62,7 @@ def test_atomic_write_leaves_no_temp(tmp_path):
     p = io.write_json_atomic(tmp_path / "a" / "r.json", {"x": np.float64(1.5)})
     assert json.loads(p.read_text()) == {"x": 1.5}
     assert [q.name for q in p.parent.iterdir()] == ["r.json"]
+    assert p.stat().st_mode & 0o777 == 0o644  # readable by all, like any committed file
 
 
 def test_console_script_runs():
