@@ -78,10 +78,15 @@ def compressive_strength_slope_nb(phi):
     return compressive_strength_slope_from(phi, compressive_strength_nb(phi))
 
 
+@nb.njit(cache=True, inline="always")
+def shear_strength_from(sigma, t):
+    # eq:shear-strength  Y = sqrt(Sigma |T|); infinite beyond phi2 like Sigma.
+    return math.sqrt(sigma * abs(t))
+
+
 @nb.njit(cache=True)
 def shear_strength_nb(phi):
-    # eq:shear-strength  Y = sqrt(Sigma |T|); infinite beyond phi2 like Sigma.
-    return math.sqrt(compressive_strength_nb(phi) * abs(tensile_strength_nb(phi)))
+    return shear_strength_from(compressive_strength_nb(phi), tensile_strength_nb(phi))
 
 
 _sig = ["float64(float64)"]
@@ -190,22 +195,25 @@ def compaction_strength_nb(phi, sigma_factor):
     """Sigma(phi) as the EOS uses it: the paper's (sigma_factor = 1) or, for the
     hypothesis tests of the fidelity study only, scaled; inf disables compaction (the
     paper's own test, Sect. porosity: 'we set the compressive strength to infinity')."""
-    if sigma_factor == 1.0:
-        return compressive_strength_nb(phi)
-    if math.isinf(sigma_factor):
+    return _scaled(compressive_strength_nb(phi), sigma_factor)
+
+
+@nb.njit(cache=True, inline="always")
+def _scaled(strength, factor):
+    # a hypothesis test's factor on a strength: 1 is the paper's, inf switches the
+    # yielding off (inf * 0 would be nan below phi1, so inf is not multiplied)
+    if factor == 1.0:
+        return strength
+    if math.isinf(factor):
         return math.inf
-    return sigma_factor * compressive_strength_nb(phi)
+    return factor * strength
 
 
 @nb.njit(cache=True, inline="always")
 def yield_strength_nb(phi, shear_factor):
     """Y(phi) as the von Mises criterion uses it: the paper's (shear_factor = 1) or, for the
     hypothesis tests only, scaled (inf: no shear yielding)."""
-    if shear_factor == 1.0:
-        return shear_strength_nb(phi)
-    if math.isinf(shear_factor):
-        return math.inf
-    return shear_factor * shear_strength_nb(phi)
+    return _scaled(shear_strength_nb(phi), shear_factor)
 
 
 @nb.njit(cache=True, inline="always")
@@ -216,19 +224,7 @@ def strengths_nb(phi, sigma_factor, shear_factor):
     tensile_strength_nb and yield_strength_nb called one by one."""
     sig = compressive_strength_nb(phi)
     t = tensile_strength_nb(phi)
-    if sigma_factor == 1.0:
-        sig_eos = sig
-    elif math.isinf(sigma_factor):
-        sig_eos = math.inf
-    else:
-        sig_eos = sigma_factor * sig
-    if shear_factor == 1.0:
-        y = math.sqrt(sig * abs(t))
-    elif math.isinf(shear_factor):
-        y = math.inf
-    else:
-        y = shear_factor * math.sqrt(sig * abs(t))
-    return sig, sig_eos, t, y
+    return sig, _scaled(sig, sigma_factor), t, _scaled(shear_strength_from(sig, t), shear_factor)
 
 
 @dataclass(frozen=True)
