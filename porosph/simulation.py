@@ -14,7 +14,7 @@ import numpy as np
 from . import diagnostics as dg
 from .integrator import Integrator, NumericalSettings
 from .material import MaterialVariant
-from .io import SnapshotWriter, provenance
+from .io import SnapshotWriter, git_commit, provenance
 from .kernels import SUPPORT
 from .scenes import CollisionScene
 
@@ -214,13 +214,12 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         next_check, dts, updates = loop["next_check"], loop["dts"], loop["updates"]
         wall0 -= loop["elapsed"]
         # the calls so far (threads change the summation order: same physics, not the
-        # same bits); a checkpoint written before this was kept has one unknown call
-        calls = loop.get("calls") or [dict(threads=None, steps=integ.steps,
-                                            wall_s=loop["elapsed"])]
+        # same bits)
+        calls = loop["calls"]
     else:
         calls = []
 
-    commit_here = provenance()["git_commit"] if ckpt else None
+    commit_here = git_commit() if ckpt else None
 
     def calls_so_far():
         return calls + [dict(threads=int(nb.get_num_threads()), steps=steps_here,
@@ -342,7 +341,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         early_stop=bool(early_stop), decision_rule=asdict(rule), t_decided=decided["t"],
         m1_decided=decided["m1"], wall_s_decided=decided["wall_s"])
     if ckpt:
-        rec["calls"] = calls_so_far()  # each part of a checkpointed run: threads, steps, wall
+        rec["calls"] = calls_so_far()  # each part: threads, steps, wall, code commit
     if not material.is_paper:
         rec["material"] = asdict(material)
     return rec
