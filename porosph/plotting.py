@@ -200,7 +200,8 @@ def phi_histogram_figure(records, labels, title=None):
 def settling_figure(runs, rule_fraction: float | None = None, ax=None):
     """Kinetic energy left in the centre-of-mass frame, E_kin / E_init, against time for
     result records with a history: ``runs`` is a list of (label, record, colour); solid
-    where the run grew, dashed with a cross at the end where it fragmented.
+    where the run grew, dashed with a cross at the end where it fragmented, dotted with an
+    open circle at the end where it was stopped undecided (status 'unfinished').
     ``rule_fraction``: the growth rule's threshold (simulation.DecisionRule), drawn dotted.
     Near a threshold the two sides often part here long before the outcome does."""
     fig, ax = _axes(ax)
@@ -208,6 +209,10 @@ def settling_figure(runs, rule_fraction: float | None = None, ax=None):
         h = rec["history"]
         t = np.asarray(h["t"])
         e = np.asarray(h["E_kin_cm"]) / rec["E_init"]
+        if rec.get("status") == "unfinished":
+            ax.semilogy(t, e, ls=":", color=colour, label=label)
+            ax.plot(t[-1:], e[-1:], "o", mfc="none", color=colour)
+            continue
         grew = bool(rec["growth"])
         ax.semilogy(t, e, ls="-" if grew else "--", color=colour, label=label)
         if not grew:

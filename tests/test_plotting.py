@@ -19,5 +19,19 @@ def test_settling_figure_scales_by_e_init_and_marks_outcomes():
     crosses = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "x"]
     assert len(crosses) == 1 and crosses[0].get_xydata().tolist() == [[0.02, 0.1]]
     assert fig.axes[0].get_yscale() == "log"
+    assert not [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "o"]
     assert any(np.allclose(ln.get_ydata(), 1e-5) for ln in fig.axes[0].get_lines()
                if ln.get_label().startswith("growth rule"))
+
+
+def test_settling_figure_draws_an_unfinished_run_without_an_outcome():
+    # a stopped, undecided run has no 'growth': drawn dotted, its last point circled
+    open_run = dict(status="unfinished", E_init=10.0,
+                    history=dict(t=[0.01, 0.02, 0.03], E_kin_cm=[5.0, 0.1, 0.2]))
+    fig = settling_figure([("u", open_run, "C2")])
+    lines = {ln.get_label(): ln for ln in fig.axes[0].get_lines()}
+    np.testing.assert_allclose(lines["u"].get_ydata(), [0.5, 0.01, 0.02])
+    assert lines["u"].get_linestyle() == ":"
+    circles = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "o"]
+    assert len(circles) == 1 and circles[0].get_xydata().tolist() == [[0.03, 0.02]]
+    assert not [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "x"]
