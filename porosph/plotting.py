@@ -210,13 +210,14 @@ def settling_figure(runs, rule_fraction: float | None = None, ax=None):
         t = np.asarray(h["t"])
         e = np.asarray(h["E_kin_cm"]) / rec["E_init"]
         if rec.get("status") == "unfinished":
-            ax.semilogy(t, e, ls=":", color=colour, label=label)
-            ax.plot(t[-1:], e[-1:], "o", mfc="none", color=colour)
-            continue
-        grew = bool(rec["growth"])
-        ax.semilogy(t, e, ls="-" if grew else "--", color=colour, label=label)
-        if not grew:
-            ax.plot(t[-1:], e[-1:], "x", color=colour)
+            ls, end = ":", dict(marker="o", mfc="none")
+        elif rec["growth"]:
+            ls, end = "-", None
+        else:
+            ls, end = "--", dict(marker="x")
+        ax.semilogy(t, e, ls=ls, color=colour, label=label)
+        if end:
+            ax.plot(t[-1:], e[-1:], ls="none", color=colour, **end)
     if rule_fraction:
         ax.axhline(rule_fraction, color="0.5", lw=0.8, ls=":",
                    label=f"growth rule: {rule_fraction:g} E_init")
