@@ -277,6 +277,50 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     return rec
 
 
+UNFINISHED = ROOT / "data" / "study" / "unfinished"
+
+
+def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
+                    out_root: Path | None = None) -> dict:
+    """Keep what a paused or stopped checkpointed run showed, as a committable record.
+
+    A checkpoint (``<record>.ckpt.npz``, tens of MB at x1) dies with its machine; this writes
+    its history, calls and settings under ``out_root`` (default data/study/unfinished) with
+    status 'unfinished' and no outcome -- never into the tier records, which hold only
+    decided runs.  Also kept: the projectile's closing speed on the target along the axis
+    (positive: approaching), which says which way an undecided contact was heading."""
+    from .particles import PROJECTILE, TARGET
+    ck = record_path(sc, tier, root).with_suffix(".ckpt.npz")
+    if not ck.exists():
+        raise FileNotFoundError(f"no checkpoint of {sc.name} at tier {tier}: {ck}")
+    with np.load(ck) as z:
+        loop = json.loads(str(z["loop"]))
+        t, steps, _, builds = (float(c) for c in z["clock"])
+        v, m, body = z["P_v"], z["P_m"], z["P_body"]
+    m_t, m_p = float(m[body == TARGET].sum()), float(m[body == PROJECTILE].sum())
+
+    def axial_velocity(b):
+        return float((m[body == b] * v[body == b, 2]).sum() / m[body == b].sum())
+    # the projectile starts below the target moving in +z (scenes.collision)
+    closing = axial_velocity(PROJECTILE) - axial_velocity(TARGET)
+    rec = dict(name=loop["name"], status="unfinished", tier=tier_name(tier),
+               spacing_mm=tier_spacing(tier) * 1000.0,
+               note="checkpointed run stopped before the decision rule or fragmentation "
+                    "decided it; its checkpoint is not committed",
+               t_stop=t, steps=int(steps), neighbour_builds=int(builds), calls=loop["calls"],
+               settings=loop["settings"], material=loop["material"], history=loop["history"],
+               quiet_since=loop["quiet_since"], decided=loop["decided"],
+               provenance=loop["calls"][-1] if loop["calls"] else io.provenance(),
+               m_t=m_t, m_p=m_p, E_init=0.5 * m_t * m_p * sc.v ** 2 / (m_t + m_p),
+               scenario=asdict(sc), physics_version=PHYSICS_VERSION,
+               closing_speed_ms=closing,
+               closing_speed_note="projectile centre of mass towards the target centre of "
+                                  "mass, along the collision axis, at t_stop (positive: "
+                                  "approaching)")
+    io.write_json_atomic(record_path(sc, tier, out_root or UNFINISHED), rec)
+    return rec
+
+
 def _run_job(args):
     sc, tier, root, threads, max_wall_s, early_stop, settings, material = args
     rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
