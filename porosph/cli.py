@@ -158,6 +158,9 @@ def _add_pipeline(sub):
                    help="start bracket: a speed expected to grow (default: published)")
     b.add_argument("--hi", type=float, default=None,
                    help="start bracket: a speed expected to fragment (default: published)")
+    b.add_argument("--checkpoint", action="store_true",
+                   help="3-D tiers: checkpoint each run beside its record, so a bisection "
+                        "killed mid-run continues that run when started again")
     b.set_defaults(func=cmd_bisect)
 
 
@@ -236,7 +239,7 @@ def cmd_bisect(args) -> int:
         start = rp.Bracket(args.lo if args.lo is not None else pub.v_grow,
                            args.hi if args.hi is not None else pub.v_frag)
     res = rp.bisect_threshold(conf, rp.tier_for(args.tier, args.geometry), tol=args.tol,
-                              root=args.root, bracket=start)
+                              root=args.root, bracket=start, checkpoint=args.checkpoint)
     print(io.dumps(res))
     return 0
 

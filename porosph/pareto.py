@@ -34,9 +34,10 @@ def start_bracket(v_prev: float | None, shrink: float = 0.75) -> rp.Bracket | No
 
 
 def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
-                  root=None, progress: bool = False) -> list[dict]:
+                  root=None, progress: bool = False, checkpoint: bool = True) -> list[dict]:
     """Bisect ``config`` at each tier in order, each start taken from the previous answer.
-    Existing records are reused (a killed ladder resumes where it stopped)."""
+    Existing records are reused and 3-D runs are checkpointed (``checkpoint``), so a killed
+    ladder resumes where it stopped, inside the run it was in."""
     out, v_prev = [], None
     for t in tiers:
         have = rp.lattice_bracket(rp.load_records(t, root), config)
@@ -46,7 +47,8 @@ def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
         else:
             start = have if have.kind == "bracket" else start_bracket(v_prev)
             res = rp.bisect_threshold(config, t, tol=tol, root=root, bracket=start,
-                                      threads=threads, progress=progress)
+                                      threads=threads, progress=progress,
+                                      checkpoint=checkpoint)
         res["tier"] = t
         out.append(res)
         v_prev = res["v_th"] if res["v_th"] is not None else v_prev

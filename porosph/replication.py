@@ -386,14 +386,19 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
                      bracket: Bracket | None = None, max_runs: int = 12,
                      threads: int | None = None, progress: bool = False,
-                     v_max: float = 30.0, settings: dict | None = None, **lattice) -> dict:
+                     v_max: float = 30.0, settings: dict | None = None,
+                     checkpoint: bool = False, **lattice) -> dict:
     """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
     (default: the published one; one-sided brackets are widened by factors of 1.5, never
     beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
     about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max).
     ``lattice``: Scenario fields of the lattice study (lattice, anchor, rotate_*, jitter);
-    ``settings``: a numerical-setting study (NumericalSettings fields; give its own root)."""
+    ``settings``: a numerical-setting study (NumericalSettings fields; give its own root).
+    ``checkpoint`` (3-D tiers; ignored by the ghost solvers): each run keeps its state beside
+    its record, so a bisection killed mid-run (SIGTERM, a session's end) continues that run
+    where it stopped when called again, instead of starting it over."""
     phi, R_t, R_p = config
+    checkpoint = checkpoint and tier_geometry(tier) == "3d"
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
     hi = b.v_frag if b.v_frag is not None else min(lo * 1.5, max(v_max, lo))
@@ -402,8 +407,8 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     def outcome(v):
         sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
         path = record_path(sc, tier, root)
-        rec = io.read_json(path) if path.exists() else run_scenario(sc, tier, root, threads,
-                                                                    settings=settings)
+        rec = io.read_json(path) if path.exists() else run_scenario(
+            sc, tier, root, threads, settings=settings, checkpoint=checkpoint)
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))
