@@ -337,7 +337,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
     threads each (default: 1 per worker when several scenarios are pending, else all
-    cores).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
+    cores, at most NUMBA_NUM_THREADS).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
     a cluster ("local" starts a LocalCluster).  ``settings``, ``material``: see
     run_scenario (studies)."""
     from tqdm.auto import tqdm
@@ -346,7 +346,9 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
     done = load_records(tier, root)
     todo = [s for s in dict.fromkeys(scenarios)
             if s not in done or (rerun_failed and done[s].get("status") != "ok")]
-    ncores = os.cpu_count() or 1
+    import numba
+    # the default never asks for more threads than numba's pool (NUMBA_NUM_THREADS) holds
+    ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
     if threads is None:
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:

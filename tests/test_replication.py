@@ -274,3 +274,15 @@ def test_bisection_checkpoints_its_3d_runs_only(tmp_path, monkeypatch):
         assert res["v_grow"] < 10.2 < res["v_frag"] and res["converged"]
     assert {c for t, c in seen if t == "x4"} == {True}
     assert {c for t, c in seen if t == "a4"} == {False}
+
+
+def test_sweep_default_threads_fit_numbas_pool(tmp_path, monkeypatch):
+    """With NUMBA_NUM_THREADS below the core count, the default threads of a one-run sweep
+    stay inside the pool (they used to be the core count: set_threads then refused)."""
+    import numba
+    seen = []
+    monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
+    monkeypatch.setattr(rp.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(rp, "_run_job", lambda job: seen.append(job[3]))
+    rp.sweep(SMALL[:1], "ci", root=tmp_path, progress=False)
+    assert seen == [1]
