@@ -237,12 +237,14 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
                  early_stop: bool = True, settings: dict | None = None,
-                 material: dict | None = None, checkpoint: bool = False) -> dict:
+                 material: dict | None = None, checkpoint: bool = False,
+                 stop_after_steps: int | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
 
     ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
-    not committed) and, with ``max_wall_s``, pause there instead of failing: no record is
-    written for a paused run (status 'paused'); calling again continues it.
+    not committed) and, with ``max_wall_s`` or ``stop_after_steps`` (of this call), pause
+    there instead of failing: no record is written for a paused run (status 'paused');
+    calling again continues it.
 
     ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
     every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
@@ -263,7 +265,7 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
         ck = path.with_suffix(".ckpt.npz") if checkpoint else None
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
                             early_stop=early_stop, material=MaterialVariant(**(material or {})),
-                            checkpoint_path=ck)
+                            checkpoint_path=ck, stop_after_steps=stop_after_steps)
         rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
             else rec["stop_reason"]
         if rec["status"] == "paused":

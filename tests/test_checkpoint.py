@@ -140,14 +140,17 @@ def test_signal_stops_a_checkpointed_run_between_steps(tmp_path, monkeypatch):
 def test_keep_unfinished_keeps_a_paused_run_without_an_outcome(tmp_path):
     """A paused run's checkpoint becomes a committable 'unfinished' record outside the tier
     records: its calls and history, the full bodies' masses and E_init, the closing speed
-    (a few steps after the first contact: just below the impact speed), and no outcome."""
+    (20 steps in, just after the first contact: just below the impact speed), and no outcome.
+    Paused by step count, not wall time: how far 0.5 s of wall got depended on the machine."""
     from porosph import replication as rp
     sc = rp.Scenario(0.35, 0.10, 0.06, 12.5)
-    rp.run_scenario(sc, "x4", root=tmp_path / "res", max_wall_s=0.5, checkpoint=True)
+    paused = rp.run_scenario(sc, "x4", root=tmp_path / "res", stop_after_steps=20,
+                             checkpoint=True)
+    assert paused["status"] == "paused"
     rec = rp.keep_unfinished(sc, "x4", root=tmp_path / "res", out_root=tmp_path / "unf")
     scene = rp.scene_of(sc, "x4")
     assert rec["status"] == "unfinished" and "growth" not in rec and "m1" not in rec
-    assert rec["steps"] == sum(c["steps"] for c in rec["calls"]) > 0
+    assert rec["steps"] == sum(c["steps"] for c in rec["calls"]) == 20
     assert rec["m_t"] == pytest.approx(scene.m_t) and rec["m_p"] == pytest.approx(scene.m_p)
     assert rec["E_init"] == pytest.approx(scene.e_init)
     assert 0.9 * 12.5 < rec["closing_speed_ms"] < 12.5
