@@ -252,8 +252,12 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     from .integrator import NumericalSettings, set_threads
-    from .simulation import run_collision
+    from .simulation import check_stop_after_steps, run_collision
 
+    # refused before the try below: a failed record would land among the tier records
+    if stop_after_steps is not None and not checkpoint:
+        raise ValueError("stop_after_steps pauses a run: it needs checkpoint=True")
+    check_stop_after_steps(stop_after_steps)
     if threads:
         set_threads(threads)
     path = record_path(sc, tier, root)

@@ -180,6 +180,12 @@ def _defer_signals(active: bool):
     return got, restore
 
 
+def check_stop_after_steps(n) -> None:
+    """Refuse a step count a run cannot pause after (None: no such pause)."""
+    if n is not None and (int(n) != n or n < 1):
+        raise ValueError(f"stop_after_steps must be a whole number >= 1, got {n!r}")
+
+
 def run_collision(scene: CollisionScene, settings: NumericalSettings | None = None,
                   t_end: float = 1.0, check_interval: float = 0.01,
                   stop_on_fragmentation: bool = True, snapshot_path=None,
@@ -244,6 +250,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         integ._check_3d()  # refuse now, not at the first save ten minutes in
     elif stop_after_steps is not None:
         raise ValueError("stop_after_steps pauses a run: it needs checkpoint_path")
+    check_stop_after_steps(stop_after_steps)
     if ckpt and ckpt.exists():
         loop = load_checkpoint(ckpt, integ)
         same = json.loads(json.dumps(dict(settings=rec["settings"], material=asdict(material))))

@@ -147,6 +147,11 @@ def test_keep_unfinished_keeps_a_paused_run_without_an_outcome(tmp_path):
     paused = rp.run_scenario(sc, "x4", root=tmp_path / "res", stop_after_steps=20,
                              checkpoint=True)
     assert paused["status"] == "paused"
+    with pytest.raises(ValueError, match="checkpoint=True"):
+        rp.run_scenario(sc, "x4", root=tmp_path / "res", stop_after_steps=20)
+    with pytest.raises(ValueError, match="stop_after_steps must be a whole number >= 1"):
+        rp.run_scenario(sc, "x4", root=tmp_path / "bad", stop_after_steps=0, checkpoint=True)
+    assert not (tmp_path / "bad").exists()  # refused, not recorded as a failed run
     rec = rp.keep_unfinished(sc, "x4", root=tmp_path / "res", out_root=tmp_path / "unf")
     scene = rp.scene_of(sc, "x4")
     assert rec["status"] == "unfinished" and "growth" not in rec and "m1" not in rec
