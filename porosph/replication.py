@@ -170,9 +170,13 @@ class Bracket:
     def kind(self) -> str:
         if self.v_grow is not None and self.v_frag is not None:
             return "bracket" if self.v_grow < self.v_frag else "inverted"
+        if self.v_grow is None and self.v_frag is None:
+            return "none"  # no runs: neither limit is known
         return "lower_limit" if self.v_grow is not None else "upper_limit"
 
     def describe(self) -> str:
+        if self.kind == "none":
+            return "no runs"
         if self.kind == "lower_limit":
             return f"> {self.v_grow:g}"
         if self.kind == "upper_limit":

@@ -22,6 +22,9 @@ def test_published_brackets_match_the_paper():
     assert (ref.v_grow, ref.v_frag, ref.v_th, ref.err) == (12.0, 12.5, 12.25, 0.25)
     assert b[(0.35, 0.10, 0.02)].kind == "lower_limit"  # 10cm-2cm-35 %: growth only
     assert b[(0.39, 0.10, 0.06)].kind == "upper_limit"
+    assert b[(0.39, 0.10, 0.06)].describe() == "< 2.5"
+    # a configuration without runs (a tier not yet reached) is neither limit
+    assert rp.Bracket(None, None).kind == "none" and rp.Bracket(None, None).describe() == "no runs"
     assert len(rp.select("all")) == 138
     assert all(len({s.config for s in rp.select("brackets") if s.config == c}) == 1
                for c in b)
