@@ -259,9 +259,7 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     from .simulation import check_stop_after_steps, run_collision
 
     # refused before the try below: a failed record would land among the tier records
-    if stop_after_steps is not None and not checkpoint:
-        raise ValueError("stop_after_steps pauses a run: it needs checkpoint=True")
-    check_stop_after_steps(stop_after_steps)
+    check_stop_after_steps(stop_after_steps, checkpoint)
     if threads:
         set_threads(threads)
     path = record_path(sc, tier, root)

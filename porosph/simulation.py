@@ -180,9 +180,15 @@ def _defer_signals(active: bool):
     return got, restore
 
 
-def check_stop_after_steps(n) -> None:
-    """Refuse a step count a run cannot pause after (None: no such pause)."""
-    if n is not None and (int(n) != n or n < 1):
+def check_stop_after_steps(n, checkpointed: bool) -> None:
+    """Refuse a pause after ``n`` steps that a run cannot make (None: no such pause): a
+    paused run lives on only in its checkpoint."""
+    if n is None:
+        return
+    if not checkpointed:
+        raise ValueError("stop_after_steps pauses a run: it needs a checkpoint "
+                         "(run_collision: checkpoint_path; run_scenario: checkpoint=True)")
+    if int(n) != n or n < 1:
         raise ValueError(f"stop_after_steps must be a whole number >= 1, got {n!r}")
 
 
@@ -248,9 +254,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         raise ValueError("checkpoint_path cannot be combined with snapshot_path")
     if ckpt:
         integ._check_3d()  # refuse now, not at the first save ten minutes in
-    elif stop_after_steps is not None:
-        raise ValueError("stop_after_steps pauses a run: it needs checkpoint_path")
-    check_stop_after_steps(stop_after_steps)
+    check_stop_after_steps(stop_after_steps, ckpt is not None)
     if ckpt and ckpt.exists():
         loop = load_checkpoint(ckpt, integ)
         same = json.loads(json.dumps(dict(settings=rec["settings"], material=asdict(material))))
