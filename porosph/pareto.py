@@ -71,7 +71,7 @@ def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
             walls = [r["wall_s"] for r in mine.values()]
             rows.append(dict(config=config_name(c), phi=c[0], R_p_cm=c[2] * 100, tier=t,
                              geometry=rp.tier_geometry(t), spacing_mm=rp.tier_spacing(t) * 1e3,
-                             ours=b.describe() if (b.v_grow or b.v_frag) else "",
+                             ours=b.describe() if b.kind != "none" else "",
                              bracket_kind=b.kind, v_th=b.v_th,
                              err=abs(b.err) if b.err is not None else None,
                              published=pb.describe(), v_th_pub=pb.v_th, err_pub=pb.err,

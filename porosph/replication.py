@@ -345,8 +345,8 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
     threads each (default: 1 per worker when several scenarios are pending, else all
-    cores, at most NUMBA_NUM_THREADS).  ``scheduler``: address of a dask.distributed scheduler to run the same jobs on
-    a cluster ("local" starts a LocalCluster).  ``settings``, ``material``: see
+    cores, at most NUMBA_NUM_THREADS).  ``scheduler``: address of a dask.distributed
+    scheduler to run the same jobs on a cluster ("local" starts a LocalCluster).  ``settings``, ``material``: see
     run_scenario (studies)."""
     from tqdm.auto import tqdm
 
@@ -489,7 +489,6 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     for c, pb in pub_b.items():
         # table rows and extra (bisection) runs of the configuration, paper's lattice
         ob = lattice_bracket(recs, c)
-        ours_any = ob.v_grow is not None or ob.v_frag is not None
         inside = None
         delta = None
         if pb.v_th is not None and ob.v_th is not None:
@@ -499,9 +498,9 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
                              published=pb.describe(), published_v_grow=pb.v_grow,
                              published_v_frag=pb.v_frag, ours_v_grow=ob.v_grow,
                              ours_v_frag=ob.v_frag, published_v_th=pb.v_th,
-                             published_err=pb.err, ours=ob.describe() if ours_any else "",
+                             published_err=pb.err, ours=ob.describe() if ob.kind != "none" else "",
                              ours_v_th=ob.v_th, ours_err=ob.err,
-                             ours_kind=ob.kind if ours_any else "none",
+                             ours_kind=ob.kind,
                              inside_published_bracket=inside, delta_v_th=delta))
     fits = []
     with open(PUBLISHED / "fits.csv") as f:
