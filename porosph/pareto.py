@@ -87,6 +87,50 @@ def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
     return rows
 
 
+def _known(x) -> bool:
+    """A value is there (None and NaN, which pandas puts for None, are not)."""
+    return x is not None and x == x
+
+
+def per_tier(rows) -> list[dict]:
+    """Aggregate ``table`` rows per tier over the configurations bracketed there: how many,
+    their mean and largest |v_th - published|, how many lie within the published bracket, and
+    the median cost of a run. Sorted by that cost (the x axis of the front)."""
+    groups: dict = {}
+    for r in rows:
+        if _known(r["abs_error"]):
+            groups.setdefault((r["tier"], r["geometry"], r["spacing_mm"]), []).append(r)
+    out = []
+    for (t, geo, dx), g in groups.items():
+        err = [r["abs_error"] for r in g]
+        out.append(dict(tier=t, geometry=geo, spacing_mm=dx, configs=len(g),
+                        config_names=[r["config"] for r in g],
+                        mean_abs_error=float(np.mean(err)), max_abs_error=float(max(err)),
+                        within_published=sum(bool(r["within_published"] == 1) for r in g),
+                        wall_run_median_s=float(np.median([r["wall_run_median_s"] for r in g])),
+                        work_per_run=float(np.median([r["work_per_run"] for r in g]))))
+    return sorted(out, key=lambda d: d["wall_run_median_s"])
+
+
+def shared_comparison(rows, ladder=LADDERS["3d"]) -> list[dict]:
+    """Neighbouring tiers of ``ladder`` compared on the configurations both have bracketed.
+    ``per_tier`` means are over different sets while a ladder is incomplete, and a finer tier
+    that has only the easier configurations would look better than it is."""
+    err = {}
+    for r in rows:
+        if _known(r["abs_error"]) and r["tier"] in ladder:
+            err.setdefault(r["tier"], {})[r["config"]] = r["abs_error"]
+    have = [t for t in ladder if t in err]
+    out = []
+    for t0, t1 in zip(have, have[1:]):
+        shared = sorted(set(err[t0]) & set(err[t1]))
+        if shared:
+            out.append(dict(coarse=t0, fine=t1, configs=shared,
+                            coarse_mean_abs_error=float(np.mean([err[t0][c] for c in shared])),
+                            fine_mean_abs_error=float(np.mean([err[t1][c] for c in shared]))))
+    return out
+
+
 def tier_agreement(tiers=None, root=None) -> list[dict]:
     """Outcome agreement with the tables of every table row simulated at each tier, and the
     median wall time of those runs (the other axis of the front)."""

@@ -240,6 +240,35 @@ def test_pareto_table_and_front_from_records(tmp_path):
     assert pa.start_bracket(16.0).v_grow == 12.0 and pa.start_bracket(None) is None
 
 
+def test_per_tier_means_and_the_shared_set_comparison():
+    """Per-tier means are over whatever is bracketed; the shared-set comparison of
+    neighbouring tiers uses only the configurations both have, so a finer tier that has
+    only the easy configuration does not look better than the coarser one on that one."""
+    from porosph import pareto as pa
+
+    def row(cfg, tier, e, wall):
+        return dict(config=cfg, tier=tier, geometry="3d", spacing_mm=rp.tier_spacing(tier) * 1e3,
+                    abs_error=e, within_published=e is not None and e < 1.0,
+                    wall_run_median_s=wall, work_per_run=wall * 1e6)
+    rows = [row("easy", "x2", 1.0, 800.0), row("hard", "x2", 5.0, 900.0),
+            row("easy", "x1.5", 2.0, 2000.0), row("hard", "x1.5", None, 3000.0),
+            row("easy", "x4", 4.0, 30.0)]
+    per = {d["tier"]: d for d in pa.per_tier(rows)}
+    assert [d["tier"] for d in pa.per_tier(rows)] == ["x4", "x2", "x1.5"]
+    assert per["x2"]["mean_abs_error"] == 3.0 and per["x2"]["configs"] == 2
+    assert per["x1.5"]["mean_abs_error"] == 2.0 and per["x1.5"]["configs"] == 1
+    assert per["x2"]["wall_run_median_s"] == 850.0 and per["x2"]["max_abs_error"] == 5.0
+    assert per["x2"]["within_published"] == 0
+    sh = pa.shared_comparison(rows)
+    assert [(d["coarse"], d["fine"]) for d in sh] == [("x4", "x2"), ("x2", "x1.5")]
+    # on the shared set x1.5 is worse than x2 (2.0 vs 1.0), though its mean over all is lower
+    assert sh[1]["configs"] == ["easy"]
+    assert (sh[1]["coarse_mean_abs_error"], sh[1]["fine_mean_abs_error"]) == (1.0, 2.0)
+    nan = [dict(r, abs_error=float("nan"), within_published=float("nan"))
+           if r["abs_error"] is None else r for r in rows]  # what pandas' to_dict gives
+    assert pa.per_tier(nan) == pa.per_tier(rows) and pa.shared_comparison(nan) == sh
+
+
 def test_results_root_may_be_a_string(tmp_path):
     sc = rp.Scenario(0.35, 0.1, 0.06, 12.5)
     assert rp.record_path(sc, "x4", str(tmp_path)) == rp.record_path(sc, "x4", tmp_path)
