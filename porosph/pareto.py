@@ -104,7 +104,6 @@ def per_tier(rows) -> list[dict]:
     for (t, geo, dx), g in groups.items():
         err = [r["abs_error"] for r in g]
         out.append(dict(tier=t, geometry=geo, spacing_mm=dx, configs=len(g),
-                        config_names=[r["config"] for r in g],
                         mean_abs_error=float(np.mean(err)), max_abs_error=float(max(err)),
                         within_published=sum(bool(r["within_published"] == 1) for r in g),
                         wall_run_median_s=float(np.median([r["wall_run_median_s"] for r in g])),
