@@ -236,8 +236,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     lin0, ang0 = dg.momentum(S0, axisym=axisym)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
-    history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_elastic",
-                               "E_plastic", "E_av", "dt", "phi_max", "f_phi55")}
+    history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_bulk",
+                               "E_elastic", "E_plastic", "E_av", "dt", "phi_max", "f_phi55")}
     decided = dict(t=None, m1=None, wall_s=None)
     quiet_since = None
     writer = SnapshotWriter(snapshot_path) if snapshot_path else None
@@ -262,6 +262,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
             raise ValueError(f"checkpoint {ckpt} is of {loop['name']} with other settings or "
                              f"material, not of {rec['name']}")
         history, decided, quiet_since = loop["history"], loop["decided"], loop["quiet_since"]
+        # checkpoints written before E_bulk was recorded: unknown for their checks
+        history.setdefault("E_bulk", [None] * len(history["t"]))
         next_check, dts, updates = loop["next_check"], loop["dts"], loop["updates"]
         wall0 -= loop["elapsed"]
         # the calls so far (threads change the summation order: same physics, not the
@@ -298,6 +300,10 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         tight_masses, _ = dg.fragment_masses(dg.fragments(P.x, tight), P.m)
         history["m1_tight"].append(float(tight_masses[0]))
         history["E_kin_cm"].append(eb["kinetic"] - eb["kinetic_cm_motion"])
+        # the part of E_kin_cm that is fragments moving apart (König: the rest is motion
+        # inside them); a piece receding from a settled body keeps E_kin_cm up for good
+        history["E_bulk"].append(dg.bulk_kinetic_energy(
+            ranked, P.m, P.v, P.x[:, 0] < 0.5 * link if axisym else None))
         history["E_elastic"].append(eb["elastic"])
         history["E_plastic"].append(eb["plastic"])
         history["E_av"].append(eb["artificial_viscosity"])

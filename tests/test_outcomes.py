@@ -20,6 +20,12 @@ def test_reference_pair_fragments_at_25_m_s():
     assert rec["energy_error"] < 2e-3
     assert rec["n_fragments"] > 2
     assert rec["t_decided"] is None
+    # the fragments' bulk motion is part of the kinetic energy in the CM frame (Koenig), and
+    # after break-up the pieces fly apart
+    h = rec["history"]
+    bulk, kin = np.array(h["E_bulk"]), np.array(h["E_kin_cm"])
+    assert np.all(bulk >= 0.0) and np.all(bulk <= kin * (1 + 1e-9) + 1e-12)
+    assert bulk[-1] > 0.1 * kin[-1]
 
 
 @pytest.mark.slow
@@ -36,6 +42,8 @@ def test_reference_pair_grows_at_5_m_s():
     split = e["kinetic_cm_frame"] + e["elastic"] + e["plastic"] + e["artificial_viscosity"]
     assert split == pytest.approx(rec["E_init"], rel=2e-3)
     assert np.all(np.diff(rec["history"]["t"]) > 0)
+    # one merged body: no kinetic energy of fragments moving apart
+    assert rec["history"]["E_bulk"][-1] == 0.0
     # the growth decision was taken on the way and agrees with the end state
     assert rec["t_decided"] is not None and rec["t_decided"] < 0.3
     assert rec["m1_decided"] == pytest.approx(rec["m1"], rel=0.01)
