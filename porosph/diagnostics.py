@@ -45,6 +45,31 @@ def classify(m1: float, m2: float, m_t: float, m_p: float) -> dict:
                 neutral=bool(abs(m1 - m_t) <= tol and abs(m2 - m_p) <= tol))
 
 
+def touches_axis(x: np.ndarray, link: float) -> np.ndarray:
+    """Axisymmetric rings whose fragment can contain the axis (r below half a link length),
+    the ``on_axis`` mask of :func:`bulk_kinetic_energy`."""
+    return x[:, 0] < 0.5 * link
+
+
+def receding_piece(x, v, m, link: float) -> dict:
+    """The two largest bodies of a 3-D state and how the second moves from the first: masses,
+    separation, receding speed (along the line between their centres), and how much of the
+    kinetic energy in the centre-of-mass frame is fragments moving apart (E_bulk)."""
+    masses, ranked = fragment_masses(fragments(x, link), m)
+    if len(masses) < 2:
+        raise ValueError("the state is one body: no receding piece")
+    com = [((x[ranked == k] * m[ranked == k, None]).sum(0) / masses[k],
+            (v[ranked == k] * m[ranked == k, None]).sum(0) / masses[k]) for k in (0, 1)]
+    dx, dv = com[1][0] - com[0][0], com[1][1] - com[0][1]
+    vcm = (v * m[:, None]).sum(0) / m.sum()
+    e_kin = 0.5 * float((m * ((v - vcm) ** 2).sum(1)).sum())
+    e_bulk = bulk_kinetic_energy(ranked, m, v)
+    return dict(n_fragments=int(len(masses)), m1=float(masses[0]), m2=float(masses[1]),
+                separation_m=float(np.linalg.norm(dx)),
+                receding_speed_ms=float(dv @ dx / np.linalg.norm(dx)),
+                E_kin_cm=e_kin, E_bulk=e_bulk, bulk_share=e_bulk / e_kin)
+
+
 def bulk_kinetic_energy(labels, m, v, on_axis=None):
     """Sum over fragments of 1/2 M_f |V_f - V_cm|^2 (kinetic energy of bulk motion).
 
@@ -125,7 +150,7 @@ def analyse(P, m_t: float, m_p: float, e_init: float, link: float,
     out = dict(m1=m1, m2=m2, m_rest=float(masses[2:].sum()), n_fragments=int(len(masses)),
                phi_largest=float(phi[largest].mean()),
                E_bulk=bulk_kinetic_energy(ranked, P.m, P.v,
-                                          P.x[:, 0] < 0.5 * link if axisym else None))
+                                          touches_axis(P.x, link) if axisym else None))
     out["E_diss"] = e_init - out["E_bulk"]
     out.update(classify(m1, m2, m_t, m_p))
     out["phi_histograms"] = filling_factor_histograms(ranked, P.m, P.rho, rho_s=rho_s)

@@ -303,7 +303,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
         # the part of E_kin_cm that is fragments moving apart (König: the rest is motion
         # inside them); a piece receding from a settled body keeps E_kin_cm up for good
         history["E_bulk"].append(dg.bulk_kinetic_energy(
-            ranked, P.m, P.v, P.x[:, 0] < 0.5 * link if axisym else None))
+            ranked, P.m, P.v, dg.touches_axis(P.x, link) if axisym else None))
         history["E_elastic"].append(eb["elastic"])
         history["E_plastic"].append(eb["plastic"])
         history["E_av"].append(eb["artificial_viscosity"])

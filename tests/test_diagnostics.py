@@ -46,3 +46,23 @@ def test_energy_budget_of_state_at_rest_is_zero():
                          np.full(3, 1e5), np.zeros(3))
     eb = dg.energy_budget(P)
     assert all(abs(val) < 1e-15 for val in eb.values())
+
+
+def test_receding_piece_of_two_rigid_blocks():
+    # a 3 kg block at rest and a 1 kg block moving away along x at 0.4 m/s: all the kinetic
+    # energy in the CM frame is the blocks moving apart, 1/2 mu v^2 with mu = 0.75 kg
+    g = np.stack(np.meshgrid(*[np.arange(3) * 0.01] * 3, indexing="ij"), -1).reshape(-1, 3)
+    x = np.vstack([g, g + [0.2, 0.0, 0.0]])
+    m = np.r_[np.full(27, 3 / 27), np.full(27, 1 / 27)]
+    v = np.zeros_like(x)
+    v[27:, 0] = 0.4
+    r = dg.receding_piece(x, v, m, link=0.015)
+    assert r["n_fragments"] == 2 and r["m1"] == pytest.approx(3) and r["m2"] == pytest.approx(1)
+    assert r["separation_m"] == pytest.approx(0.2)
+    assert r["receding_speed_ms"] == pytest.approx(0.4)
+    assert r["E_kin_cm"] == pytest.approx(0.5 * 0.75 * 0.4 ** 2)
+    assert r["bulk_share"] == pytest.approx(1.0)
+    v[27:, 0] = -0.4  # approaching
+    assert dg.receding_piece(x, v, m, link=0.015)["receding_speed_ms"] == pytest.approx(-0.4)
+    with pytest.raises(ValueError, match="one body"):
+        dg.receding_piece(x[:27], v[:27], m[:27], link=0.015)
