@@ -5,6 +5,8 @@ Writes data/stability/grid.json (atomically) and prints one line per run.
     python benchmarks/stability_grid.py [--spacing-mm 12] [--t-end 0.1]
     python benchmarks/stability_grid.py --artificial-stress 0.3 --speeds 3 30 --radii 0.06
         (the tensile-instability check: writes data/stability/grid_as0.3.json)
+    python benchmarks/stability_grid.py --physics-version 3
+        (the grid with physics v3's frozen setting: writes data/stability/grid_p3.json)
 """
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ import argparse
 from pathlib import Path
 
 from porosph import io
-from porosph.integrator import NumericalSettings
+from porosph.physics import frozen_material, frozen_settings
 from porosph.stability import TOLERANCES, grid
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "stability"
@@ -28,15 +30,21 @@ def main():
                     help="projectile radii [m]")
     ap.add_argument("--artificial-stress", type=float, default=0.0,
                     help="epsilon of Monaghan's artificial stress (0: the frozen setting)")
+    ap.add_argument("--physics-version", type=int, default=2,
+                    help="frozen setting and material of this physics version (default 2)")
     ap.add_argument("--out", type=Path, default=None,
                     help="default data/stability/grid.json (grid_as<eps>.json with --artificial-stress)")
     a = ap.parse_args()
     eps = a.artificial_stress
-    out = a.out or DATA / (f"grid_as{eps:g}.json" if eps > 0 else "grid.json")
+    ver = a.physics_version
+    name = "grid" + (f"_as{eps:g}" if eps > 0 else "") + (f"_p{ver}" if ver != 2 else "")
+    out = a.out or DATA / f"{name}.json"
     rows = grid(a.phis, a.speeds, a.radii, spacing=a.spacing_mm / 1000, t_end=a.t_end,
-                settings=NumericalSettings(artificial_stress=eps))
+                settings=frozen_settings(ver, artificial_stress=eps),
+                material=frozen_material(ver))
     io.write_json_atomic(out, dict(tolerances=TOLERANCES, spacing_mm=a.spacing_mm,
-                                   t_end=a.t_end, artificial_stress=eps, runs=rows,
+                                   t_end=a.t_end, artificial_stress=eps, physics_version=ver,
+                                   runs=rows,
                                    provenance=io.provenance()))
     for r in rows:
         print(f"phi={r['phi']:.2f} v={r['v']:5.1f} R_p={r['R_p'] * 100:4.0f}cm "

@@ -56,8 +56,8 @@ import numba as nb
 import numpy as np
 
 from . import equations
-from .equations import INVRHO, MASS, SOUND, TAU0
-from .integrator import NumericalSettings, _project
+from .equations import INVRHO, MASS, TAU0
+from .integrator import NumericalSettings
 from .kernels import CUBIC_SPLINE, kernel_id
 from .material import deviatoric_rate_components
 from .symmetry import POS_SIGN, S_SIGN, GhostIntegrator, pack_images
@@ -75,7 +75,7 @@ def planar_norm_factor(h: float, kind: int) -> float:
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_axisym(D, src, image, s, mu, offsets, nbrs, h, kind, alpha, beta, inv_h4,
+def rates_axisym(D, src, image, s, mu, csig, offsets, nbrs, h, kind, alpha, beta, inv_h4,
                  r_floor, compatible, acc, drho, ds, du_stress, du_av, vsig):
     """Time derivatives of the real rings (see the module docstring) from the packed sorted
     ring+ghost rows D (MASS holds the planar mass; ``image`` 0: the ring itself) over a
@@ -152,7 +152,7 @@ def rates_axisym(D, src, image, s, mu, offsets, nbrs, h, kind, alpha, beta, inv_
         lzz = l22 * irho
         du_stress[i] = srr * lrr + szz * lzz + srz * (lrz + lzr) + stt * vr_r
         du_av[i] = dav
-        ci = D[k0, SOUND]
+        ci = csig[i]
         vsig[i] = ci + 0.6 * (alpha * ci + beta * mumax)
         r6 = deviatoric_rate_components(lrr, 0.0, lrz, 0.0, vr_r, 0.0, lzr, 0.0, lzz,
                                         s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4], s[i, 5],
@@ -174,6 +174,10 @@ class AxisymIntegrator(GhostIntegrator):
 
     def __init__(self, particles, spacing, settings=None, compatible=True, **kw):
         settings = settings or NumericalSettings()
+        if settings.gradient_correction:
+            raise ValueError("gradient_correction=True is not available in the axisymmetric "
+                             "solver (its Petschek-Libersky strain rate has no corrected "
+                             "form here): valid there is False")
         self.compatible = bool(compatible)
         # hoop terms divide by r: floor it far inside the first lattice row (r = spacing/2)
         self._r_floor = 1e-2 * settings.h_factor * float(spacing)
@@ -187,12 +191,9 @@ class AxisymIntegrator(GhostIntegrator):
     def _evaluate(self, v, rho, s):
         P, st = self.P, self.settings
         m_planar = P.m / (TWO_PI * np.maximum(P.x[:, 0], self._r_floor))
-        _project(P.x, v, m_planar, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y,
-                 self._mu, self._D, self.material.sigma_factor,
-                 self.material.shear_to_bulk, self.material.shear_factor,
-                 self.material.radial_return)
+        self.project_state(v, rho, s, m_planar)
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
-        rates_axisym(self._Dc, self._src, self._image, self._s_y, self._mu,
+        rates_axisym(self._Dc, self._src, self._image, self._s_y, self._mu, self.csig,
                      self.nlist.offsets, self.nlist.indices, self.h, self.kind, st.alpha,
                      st.beta, self._inv_h4,
                      self._r_floor, self.compatible, self.acc, self.drho, self.ds, self.dus,

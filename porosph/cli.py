@@ -43,6 +43,9 @@ def _add_run(sub):
     p.add_argument("--dry-run", action="store_true", help="build the scene only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--threads", type=int, default=None, help="numba threads")
+    p.add_argument("--physics-version", type=int, default=None,
+                   help="frozen setting and material model of this physics version "
+                        "(porosph.physics; default: the pipeline's)")
     g = p.add_argument_group("numerical setting (frozen defaults; change only for studies)")
     g.add_argument("--h-factor", type=float, default=None)
     g.add_argument("--kernel", default=None, help="cubic | wendland")
@@ -53,10 +56,39 @@ def _add_run(sub):
 
 
 def _settings(args):
-    from .integrator import NumericalSettings
+    from .physics import frozen_settings
     kw = {k: getattr(args, k) for k in ("h_factor", "kernel", "alpha", "beta", "cfl")
           if getattr(args, k) is not None}
-    return NumericalSettings(**kw)
+    return frozen_settings(args.physics_version, **kw)
+
+
+def _check_run_args(args):
+    """Every option of ``run`` checked before any work (one line naming it, exit 2)."""
+    from . import checks
+    from .scenes import validate_collision
+    from .simulation import check_run_options, record_stem
+    validate_collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
+                       args.spacing_mm / 1000.0)
+    for name in ("rotate_target", "rotate_projectile"):
+        checks.number(f"--{name.replace('_', '-')}", getattr(args, name), -360, 360,
+                      unit="degrees")
+    if args.threads is not None:
+        import numba
+        checks.whole("--threads", args.threads, 1, numba.config.NUMBA_NUM_THREADS)
+    if args.out is not None:
+        checks.writable_dir("--out", args.out)
+    if args.snapshot_interval is not None and args.out is None:
+        raise ValueError("--snapshot-interval needs --out DIR")
+    snap = None
+    if args.snapshot_interval is not None:
+        snap = args.out / (record_stem(dict(R_t=args.rt / 100, R_p=args.rp / 100,
+                                            phi=args.phi, v=args.v,
+                                            spacing=args.spacing_mm / 1000)) + ".h5")
+    if args.checkpoint is not None and args.geometry != "3d":
+        raise ValueError(f"--checkpoint: checkpoints are implemented for 3-D scenes only, "
+                         f"not --geometry {args.geometry}")
+    check_run_options(args.t_end, args.check_interval, snap, args.snapshot_interval,
+                      args.max_wall, 1.0, args.checkpoint)
 
 
 def cmd_run(args) -> int:
@@ -65,9 +97,12 @@ def cmd_run(args) -> int:
     from .scenes import collision
     from .simulation import dry_record, record_stem, run_collision
 
+    from .physics import frozen_material
+    settings = _settings(args)
+    material = frozen_material(args.physics_version)
+    _check_run_args(args)
     if args.threads is not None:
         set_threads(args.threads)
-    settings = _settings(args)
     scene = collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
                       args.spacing_mm / 1000.0, lattice=args.lattice, anchor=args.anchor,
                       rotate_target=args.rotate_target,
@@ -78,15 +113,13 @@ def cmd_run(args) -> int:
     else:
         snap = None
         if args.snapshot_interval is not None:
-            if args.out is None:
-                raise ValueError("snapshot-interval needs --out DIR")
             snap = args.out / (record_stem(scene.params) + ".h5")
         rec = run_collision(scene, settings, t_end=args.t_end,
                             check_interval=args.check_interval,
                             stop_on_fragmentation=not args.no_stop, snapshot_path=snap,
                             snapshot_interval=args.snapshot_interval, progress=not args.quiet,
                             early_stop=args.early_stop, max_wall_s=args.max_wall,
-                            checkpoint_path=args.checkpoint)
+                            checkpoint_path=args.checkpoint, material=material)
     if args.out is not None:
         io.write_json_atomic(args.out / (record_stem(scene.params) + ".json"), rec)
     print(io.dumps(rec))
@@ -94,14 +127,26 @@ def cmd_run(args) -> int:
         print(f"porosph: {rec['name']} paused at t = {rec['t_stop']:.4f} s after "
               f"{rec['steps']} steps; run again with --checkpoint {args.checkpoint} to "
               "continue", file=sys.stderr)
+    elif rec.get("simulated") and rec.get("growth") is None:
+        print(f"porosph: {rec['name']} at {args.spacing_mm:g} mm: undecided (stop: "
+              f"{rec['stop_reason']} at t = {rec['t_stop']:.3f} s, {rec['steps']} steps)",
+              file=sys.stderr)
     elif rec.get("simulated"):
-        verdict = "growth" if rec["growth"] else "fragmentation"
+        verdict = "growth" if rec["growth"] else "no growth"
+        if not rec["growth"] and rec["m1"] < rec["m_t"]:
+            verdict = "fragmentation"
         print(f"porosph: {rec['name']} at {args.spacing_mm:g} mm: {verdict} "
               f"(m1 = {rec['m1']:.3f} kg vs m_t = {rec['m_t']:.3f} kg, "
               f"neutral={rec['neutral']}), stop: {rec['stop_reason']} at "
               f"t = {rec['t_stop']:.3f} s, {rec['steps']} steps, {rec['wall_s']:.1f} s wall",
               file=sys.stderr)
     return 0
+
+
+def _add_version(p):
+    p.add_argument("--physics-version", type=int, default=None,
+                   help="records (and, for runs, the frozen setting) of this physics "
+                        "version (porosph.physics; default: the pipeline's)")
 
 
 def _add_pipeline(sub):
@@ -123,6 +168,7 @@ def _add_pipeline(sub):
     p.add_argument("--full-length", action="store_true",
                    help="run growth to 1 s instead of stopping once decided (validation)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    _add_version(p)
     p.set_defaults(func=cmd_sweep)
     c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
     c.add_argument("--tier", default=["ci"], nargs="+",
@@ -130,6 +176,7 @@ def _add_pipeline(sub):
     c.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     c.add_argument("--root", type=Path, default=None)
     c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
+    _add_version(c)
     c.set_defaults(func=cmd_compare)
     bl = sub.add_parser("baseline", help="write the CI baseline from committed records")
     bl.add_argument("--tier", default="ci")
@@ -139,6 +186,7 @@ def _add_pipeline(sub):
                     help="choose the bracketing pairs that fit this wall time on 2 workers")
     bl.add_argument("--root", type=Path, default=None)
     bl.add_argument("--out", type=Path, default=None)
+    _add_version(bl)
     bl.set_defaults(func=cmd_baseline)
     ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
     ck.add_argument("--baseline", type=Path, default=None)
@@ -161,18 +209,29 @@ def _add_pipeline(sub):
     b.add_argument("--checkpoint", action="store_true",
                    help="3-D tiers: checkpoint each run beside its record, so a bisection "
                         "killed mid-run continues that run when started again")
+    _add_version(b)
     b.set_defaults(func=cmd_bisect)
 
 
 def cmd_baseline(args) -> int:
-    from . import io
+    from . import checks, io
     from . import replication as rp
+    rp.tier_name(args.tier)
+    if args.out is not None:
+        checks.writable_file("--out", args.out)
+    if args.limit is not None:
+        checks.whole("--limit", args.limit, 1)
+    if args.budget_s is not None:
+        checks.positive("--budget-s", args.budget_s, "seconds")
+    if args.root is not None:
+        checks.readable_dir("--root", args.root)
     if args.budget_s:
         scen = rp.budgeted_subset(args.tier, args.budget_s, root=args.root)
     else:
         scen = rp.select(args.subset)[: args.limit]
-    base = rp.make_baseline(args.tier, scen, root=args.root)
-    path = args.out or rp.BASELINES / f"{rp.tier_name(args.tier)}.json"
+    base = rp.make_baseline(args.tier, scen, root=args.root,
+                            physics_version=args.physics_version)
+    path = args.out or rp.BASELINES / rp.baseline_name(args.tier, base["physics_version"])
     io.write_json_atomic(path, base)
     print(f"baseline {path}: {base['agree']}/{base['simulated']} runs agree with the "
           f"tables; {base['wall_s']:.0f} s of simulation (1 thread each)")
@@ -182,9 +241,12 @@ def cmd_baseline(args) -> int:
 def cmd_check(args) -> int:
     import tempfile
 
+    from . import checks
     from . import replication as rp
+    checks.whole("--workers", args.workers, 1, 256)
+    base = args.baseline or rp.BASELINES / "x4.json"
+    rp.read_baseline(base)  # a missing, damaged or empty baseline: refused before any run
     with tempfile.TemporaryDirectory(prefix="porosph-ci-") as tmp:
-        base = args.baseline or rp.BASELINES / "x4.json"
         res = rp.ci_check(base, Path(tmp), workers=args.workers)
     print(f"porosph check: {res['agree']}/{res['simulated']} runs agree with the tables "
           f"(baseline {res['baseline_agree']}/{res['baseline_simulated']}); "
@@ -200,29 +262,45 @@ def cmd_check(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    from . import checks
     from . import replication as rp
     scen = rp.select(args.subset)
     tier = rp.tier_for(args.tier, args.geometry)
+    if args.root is not None:
+        checks.writable_dir("--root", args.root)
     if args.list:
         for s in scen:
             print(s.name)
         return 0
     recs = rp.sweep(scen, tier, root=args.root, workers=args.workers, threads=args.threads,
                     scheduler=args.scheduler, max_wall_s=args.max_wall,
-                    rerun_failed=args.rerun_failed, early_stop=not args.full_length)
+                    rerun_failed=args.rerun_failed, early_stop=not args.full_length,
+                    physics_version=args.physics_version)
     bad = [s.name for s, r in recs.items() if r.get("status") != "ok"]
+    busy = [s.name for s in scen if s not in recs]
+    if busy:
+        print(f"porosph sweep: {len(busy)} scenarios left to another running sweep or "
+              "unfinished", file=sys.stderr)
     print(f"porosph sweep: {len(recs)}/{len(scen)} records at tier {tier}"
           + (f"; not ok: {', '.join(bad)}" if bad else ""))
     return 0
 
 
 def cmd_compare(args) -> int:
+    from . import checks
     from . import replication as rp
     tiers = [rp.tier_for(t, args.geometry) for t in args.tier]
+    if args.out is not None:
+        checks.writable_dir("--out", args.out)
+    if args.root is not None:
+        checks.readable_dir("--root", args.root)
     if len(tiers) > 1:
-        print(rp.format_side_by_side([rp.compare(t, root=args.root) for t in tiers]))
+        print(rp.format_side_by_side([rp.compare(t, root=args.root,
+                                                 physics_version=args.physics_version)
+                                      for t in tiers]))
         return 0
-    res = rp.compare(tiers[0], root=args.root, out_dir=args.out)
+    res = rp.compare(tiers[0], root=args.root, out_dir=args.out,
+                     physics_version=args.physics_version)
     print(rp.format_comparison(res))
     return 0
 
@@ -230,8 +308,9 @@ def cmd_compare(args) -> int:
 def cmd_bisect(args) -> int:
     from . import io
     from . import replication as rp
-    from .material import check_filling_factor
-    check_filling_factor(args.phi)
+    from .scenes import validate_bodies
+    validate_bodies(args.rt / 100, args.rp / 100, args.phi)
+    rp.tier_for(args.tier, args.geometry)
     conf = (round(args.phi, 6), args.rt / 100, args.rp / 100)
     start = None
     if args.lo is not None or args.hi is not None:
@@ -239,7 +318,8 @@ def cmd_bisect(args) -> int:
         start = rp.Bracket(args.lo if args.lo is not None else pub.v_grow,
                            args.hi if args.hi is not None else pub.v_frag)
     res = rp.bisect_threshold(conf, rp.tier_for(args.tier, args.geometry), tol=args.tol,
-                              root=args.root, bracket=start, checkpoint=args.checkpoint)
+                              root=args.root, bracket=start, checkpoint=args.checkpoint,
+                              physics_version=args.physics_version)
     print(io.dumps(res))
     return 0
 

@@ -14,6 +14,21 @@ from scipy.spatial import cKDTree
 from .material import RHO_S, elastic_energy_density, SHEAR_TO_BULK
 
 NEUTRAL_TOLERANCE = 0.06  # paper eqs. neutral_ml / neutral_ms: 6 % of the projectile mass
+#: m1 and m_t are sums of particle masses: they differ by round-off (<= N eps ~ 3e-11 at
+#: 290k particles) or by at least one particle (>= 1/N ~ 3e-6 of m_t).  Growth needs
+#: m1 > m_t (1 + MASS_RTOL), fragmentation m1 < m_t (1 - MASS_RTOL); in between the target
+#: kept exactly its mass (e.g. a projectile passing by): neither.
+MASS_RTOL = 1e-9
+
+
+def grew(m1: float, m_t: float) -> bool:
+    """The largest body is heavier than the target by more than round-off."""
+    return bool(m1 > m_t * (1.0 + MASS_RTOL))
+
+
+def fragmented(m1: float, m_t: float) -> bool:
+    """The largest body is lighter than the target by more than round-off (m1 < m_t)."""
+    return bool(m1 < m_t * (1.0 - MASS_RTOL))
 
 
 def fragments(x: np.ndarray, link: float):
@@ -37,11 +52,11 @@ def fragment_masses(labels: np.ndarray, m: np.ndarray):
 
 
 def classify(m1: float, m2: float, m_t: float, m_p: float) -> dict:
-    """Growth: m1 > m_t (paper Sect. 5).  Neutral (bouncing): |m1 - m_t| <= 0.06 m_p and
+    """Growth: m1 > m_t beyond round-off (paper Sect. 5; :data:`MASS_RTOL`).  Neutral (bouncing): |m1 - m_t| <= 0.06 m_p and
     |m2 - m_p| <= 0.06 m_p.  (The paper's eq. neutral_ms prints m_t for the second body; a
     bouncing pair keeps the projectile's mass, so we compare m2 with m_p.)"""
     tol = NEUTRAL_TOLERANCE * m_p
-    return dict(growth=bool(m1 > m_t),
+    return dict(growth=grew(m1, m_t),
                 neutral=bool(abs(m1 - m_t) <= tol and abs(m2 - m_p) <= tol))
 
 

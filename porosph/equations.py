@@ -16,6 +16,14 @@ energy" is the plastic work without a discretisation residual (the m_j/rho_j for
 at density jumps such as the contact surface).  Both agree on a uniform lattice.
 Pair terms are antisymmetric bit for bit, so linear momentum is conserved to round-off.
 The deviatoric rate (Hooke + Jaumann) is evaluated in the same loop once L_i is known.
+
+Kernel-gradient (tensorial) correction (NumericalSettings.gradient_correction; as in the
+group's code, Schaefer et al. 2007): with C_i = M_i^-1 and
+M_i = (1/rho_i) sum_j m_j (x_j - x_i) (x) grad_i W_ij, every linear velocity field gives
+its exact gradient L_i at every particle, free surfaces included, when L_i, d rho_i/dt use
+C_i grad W_ij.  The stress force uses tau_i C_i grad W_ij + tau_j C_j grad W_ij and the
+viscosity 1/2 (C_i + C_j) grad W_ij: both still antisymmetric in (i, j), so linear momentum
+stays exact.  C_i = I where M_i is ill-conditioned or an entry of C_i exceeds 5.
 """
 from __future__ import annotations
 
@@ -32,6 +40,11 @@ from .material import deviatoric_rate_components
 # Columns of the packed neighbour-data array D (one row per particle, read for every j).
 X0, V0, MASS, INVRHO, SOUND, TAU0 = 0, 3, 6, 7, 8, 9
 PACK_WIDTH = 15
+
+#: Largest entry of a correction matrix C_i before it is replaced by the identity.
+CORRECTION_MAX_ENTRY = 5.0
+#: Smallest det(M_i) / (tr(M_i)/3)^3 accepted (an ill-conditioned M_i gets C_i = I).
+CORRECTION_MIN_CONDITION = 1e-3
 
 
 @nb.njit(cache=True, inline="always")
@@ -86,14 +99,163 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     return gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, -muij
 
 
+@nb.njit(cache=True, inline="always")
+def sym_apply(C, i, x, y, z):
+    """C_i (symmetric, stored xx yy zz xy xz yz) times the vector (x, y, z)."""
+    return (C[i, 0] * x + C[i, 3] * y + C[i, 4] * z,
+            C[i, 3] * x + C[i, 1] * y + C[i, 5] * z,
+            C[i, 4] * x + C[i, 5] * y + C[i, 2] * z)
+
+
+@nb.njit(cache=True, inline="always")
+def tau_apply(D, i, x, y, z):
+    """tau_i = sigma_i / rho_i^2 (columns TAU0.. of D) times the vector (x, y, z)."""
+    return (D[i, TAU0 + 0] * x + D[i, TAU0 + 3] * y + D[i, TAU0 + 4] * z,
+            D[i, TAU0 + 3] * x + D[i, TAU0 + 1] * y + D[i, TAU0 + 5] * z,
+            D[i, TAU0 + 4] * x + D[i, TAU0 + 5] * y + D[i, TAU0 + 2] * z)
+
+
+@nb.njit(cache=True, inline="always")
+def corrected_pair(D, C, i, j, gx, gy, gz):
+    """C_i g, C_j g, their mean and the corrected stress term tau_i C_i g + tau_j C_j g."""
+    gix, giy, giz = sym_apply(C, i, gx, gy, gz)
+    gjx, gjy, gjz = sym_apply(C, j, gx, gy, gz)
+    fix, fiy, fiz = tau_apply(D, i, gix, giy, giz)
+    fjx, fjy, fjz = tau_apply(D, j, gjx, gjy, gjz)
+    return (gix, giy, giz, gjx, gjy, gjz, 0.5 * (gix + gjx), 0.5 * (giy + gjy),
+            0.5 * (giz + gjz), fix + fjx, fiy + fjy, fiz + fjz)
+
+
+@nb.njit(cache=True, inline="always")
+def invert_moments(m0, m1, m2, m3, m4, m5):
+    """C = M^-1 of the symmetric moment matrix M (xx yy zz xy xz yz), or the identity where
+    M is ill-conditioned (det below CORRECTION_MIN_CONDITION (tr M / 3)^3) or an entry of
+    C exceeds CORRECTION_MAX_ENTRY."""
+    c0 = m1 * m2 - m5 * m5
+    c1 = m0 * m2 - m4 * m4
+    c2 = m0 * m1 - m3 * m3
+    c3 = m4 * m5 - m3 * m2
+    c4 = m3 * m5 - m4 * m1
+    c5 = m3 * m4 - m0 * m5
+    det = m0 * c0 + m3 * c3 + m4 * c4
+    tr = (m0 + m1 + m2) / 3.0
+    if not (tr > 0.0) or not (det > CORRECTION_MIN_CONDITION * tr * tr * tr):
+        return 1.0, 1.0, 1.0, 0.0, 0.0, 0.0
+    inv = 1.0 / det
+    out = (c0 * inv, c1 * inv, c2 * inv, c3 * inv, c4 * inv, c5 * inv)
+    for q in range(6):
+        if abs(out[q]) > CORRECTION_MAX_ENTRY:
+            return 1.0, 1.0, 1.0, 0.0, 0.0, 0.0
+    return out
+
+
+@nb.njit(cache=True, inline="always")
+def _moment_terms(D, i, j, dx, dy, dz, r2, hinv, inv_h5, h, tiny2, kind):
+    # -f d (x) d of a pair (g = f d): its contribution to M_i and M_j before 1/rho
+    rinv = 1.0 / math.sqrt(max(r2, tiny2))
+    f = -grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
+    return f * dx * dx, f * dy * dy, f * dz * dz, f * dx * dy, f * dx * dz, f * dy * dz
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
+def correction_full(D, offsets, nbrs, h, kind, active, C):
+    """Correction matrices C_i (N, 6) of the ``active`` rows over a full list (gather)."""
+    supp2 = 4.0 * h * h
+    hinv = 1.0 / h
+    inv_h5 = hinv ** 5
+    tiny2 = 1e-24 * h * h
+    for i in nb.prange(D.shape[0]):
+        if not active[i]:
+            continue
+        m0 = m1 = m2 = m3 = m4 = m5 = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbrs[k]
+            dx = D[i, 0] - D[j, 0]
+            dy = D[i, 1] - D[j, 1]
+            dz = D[i, 2] - D[j, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= supp2:
+                continue
+            t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, dx, dy, dz, r2, hinv, inv_h5,
+                                                   h, tiny2, kind)
+            mj = D[j, MASS]
+            m0 += mj * t0
+            m1 += mj * t1
+            m2 += mj * t2
+            m3 += mj * t3
+            m4 += mj * t4
+            m5 += mj * t5
+        ir = D[i, INVRHO]
+        c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
+        for q in range(6):
+            C[i, q] = c[q]
+
+
+@nb.njit(parallel=True, cache=True, fastmath=True)
+def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
+    """Correction matrices C_i (N, 6) from a half list: each pair once, per-chunk buffers
+    (the first 6 columns of rates_half's ``buf``) as in :func:`rates_half`."""
+    n = D.shape[0]
+    nchunk = bounds.shape[0] - 1
+    supp2 = 4.0 * h * h
+    hinv = 1.0 / h
+    inv_h5 = hinv ** 5
+    tiny2 = 1e-24 * h * h
+    for t in nb.prange(nchunk):
+        b = buf[t]
+        for i in range(n):
+            for q in range(6):
+                b[i, q] = 0.0
+        for i in range(bounds[t], bounds[t + 1]):
+            mi = D[i, MASS]
+            for k in range(offsets[i], offsets[i + 1]):
+                j = nbrs[k]
+                dx = D[i, 0] - D[j, 0]
+                dy = D[i, 1] - D[j, 1]
+                dz = D[i, 2] - D[j, 2]
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= supp2:
+                    continue
+                t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, dx, dy, dz, r2, hinv,
+                                                       inv_h5, h, tiny2, kind)
+                mj = D[j, MASS]
+                b[i, 0] += mj * t0
+                b[i, 1] += mj * t1
+                b[i, 2] += mj * t2
+                b[i, 3] += mj * t3
+                b[i, 4] += mj * t4
+                b[i, 5] += mj * t5
+                # the j side: (x_i - x_j) (x) grad_j W_ji is the same -f d (x) d
+                b[j, 0] += mi * t0
+                b[j, 1] += mi * t1
+                b[j, 2] += mi * t2
+                b[j, 3] += mi * t3
+                b[j, 4] += mi * t4
+                b[j, 5] += mi * t5
+    for i in nb.prange(n):
+        m0 = m1 = m2 = m3 = m4 = m5 = 0.0
+        for t in range(nchunk):
+            m0 += buf[t, i, 0]
+            m1 += buf[t, i, 1]
+            m2 += buf[t, i, 2]
+            m3 += buf[t, i, 3]
+            m4 += buf[t, i, 4]
+            m5 += buf[t, i, 5]
+        ir = D[i, INVRHO]
+        c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
+        for q in range(6):
+            C[i, q] = c[q]
+
+
+@nb.njit(parallel=True, cache=True, fastmath=True)
+def rates(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
           acc, drho, ds, du_stress, du_av, vsig, active):
     """Evaluate all time derivatives from the packed state D (see :func:`pack_row`) over a
     full neighbour list (gather form: each pair visited from both sides).
 
     Writes acc (N,3), drho (N), ds (N,6), du_stress, du_av and the signal speed vsig
-    (c_i + 0.6 (alpha c_i + beta max_j |mu_ij|), Monaghan 1992, eq. 4.12) for the time step.
+    (c_i + 0.6 (alpha c_i + beta max_j |mu_ij|), Monaghan 1992, eq. 4.12, c_i = csig_i the
+    longitudinal speed) for the time step.  ``corrected``: with the correction matrices C.
     fastmath only reassociates; each pair term stays antisymmetric in (i, j).  The
     production path is :func:`rates_half`; this form is its independent check, and the pair
     loop of the symmetry solver, which evaluates only the ``active`` rows (the simulated
@@ -124,7 +286,7 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
         dav = 0.0
         mumax = 0.0
         irhoi = D[i, INVRHO]
-        ci = D[i, SOUND]
+        ci = csig[i]
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
             dx = D[i, 0] - D[j, 0]
@@ -135,23 +297,28 @@ def rates(D, s, mu, offsets, nbrs, h, kind, alpha, beta,
                 continue
             gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
                 D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
+            # gradients of the i-side sums and of the viscosity (equal unless corrected)
+            gix, giy, giz, gbx, gby, gbz = gx, gy, gz, gx, gy, gz
+            if corrected:
+                gix, giy, giz, _, _, _, gbx, gby, gbz, fx, fy, fz = corrected_pair(
+                    D, C, i, j, gx, gy, gz)
             mj = D[j, MASS]
-            vg = wx * gx + wy * gy + wz * gz
+            vg = wx * gix + wy * giy + wz * giz
             dr += mj * vg
-            l00 -= mj * wx * gx
-            l01 -= mj * wx * gy
-            l02 -= mj * wx * gz
-            l10 -= mj * wy * gx
-            l11 -= mj * wy * gy
-            l12 -= mj * wy * gz
-            l20 -= mj * wz * gx
-            l21 -= mj * wz * gy
-            l22 -= mj * wz * gz
-            a0 += mj * (fx - pi_ij * gx)
-            a1 += mj * (fy - pi_ij * gy)
-            a2 += mj * (fz - pi_ij * gz)
+            l00 -= mj * wx * gix
+            l01 -= mj * wx * giy
+            l02 -= mj * wx * giz
+            l10 -= mj * wy * gix
+            l11 -= mj * wy * giy
+            l12 -= mj * wy * giz
+            l20 -= mj * wz * gix
+            l21 -= mj * wz * giy
+            l22 -= mj * wz * giz
+            a0 += mj * (fx - pi_ij * gbx)
+            a1 += mj * (fy - pi_ij * gby)
+            a2 += mj * (fz - pi_ij * gbz)
             dst -= 0.5 * mj * (wx * fx + wy * fy + wz * fz)
-            dav += 0.5 * mj * pi_ij * vg
+            dav += 0.5 * mj * pi_ij * (wx * gbx + wy * gby + wz * gbz)
             mumax = max(mumax, mmu)
         acc[i, 0] = a0
         acc[i, 1] = a1
@@ -208,8 +375,8 @@ def chunk_bounds(offsets: np.ndarray, nchunk: int) -> np.ndarray:
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
-               acc, drho, ds, du_stress, du_av, vsig):
+def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alpha, beta,
+               buf, acc, drho, ds, du_stress, du_av, vsig):
     """Same derivatives as :func:`rates` from a half list (each pair once, j > i).
 
     Every pair term is computed once and added to i and, with the opposite sign where the
@@ -267,11 +434,26 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
                 wzgx = wz * gx
                 wzgy = wz * gy
                 wzgz = wz * gz
+                # the j side's products w (x) g: the same unless corrected (C_j g there)
+                vgj, jxgx, jxgy, jxgz, jygx, jygy, jygz, jzgx, jzgy, jzgz = (
+                    vg, wxgx, wxgy, wxgz, wygx, wygy, wygz, wzgx, wzgy, wzgz)
+                if corrected:
+                    (gix, giy, giz, gjx, gjy, gjz, gx, gy, gz, fx, fy,
+                     fz) = corrected_pair(D, C, i, j, gx, gy, gz)
+                    vg = wx * gix + wy * giy + wz * giz
+                    wxgx, wxgy, wxgz = wx * gix, wx * giy, wx * giz
+                    wygx, wygy, wygz = wy * gix, wy * giy, wy * giz
+                    wzgx, wzgy, wzgz = wz * gix, wz * giy, wz * giz
+                    vgj = wx * gjx + wy * gjy + wz * gjz
+                    jxgx, jxgy, jxgz = wx * gjx, wx * gjy, wx * gjz
+                    jygx, jygy, jygz = wy * gjx, wy * gjy, wy * gjz
+                    jzgx, jzgy, jzgz = wz * gjx, wz * gjy, wz * gjz
+                # (g is now the viscosity's gradient: 1/2 (C_i + C_j) g when corrected)
                 px = fx - pi_ij * gx
                 py = fy - pi_ij * gy
                 pz = fz - pi_ij * gz
                 wf = wx * fx + wy * fy + wz * fz
-                pvg = pi_ij * vg
+                pvg = pi_ij * (vg if not corrected else wx * gx + wy * gy + wz * gz)
                 # i side
                 a0 += mj * px
                 a1 += mj * py
@@ -293,16 +475,16 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
                 b[j, 0] -= mi * px
                 b[j, 1] -= mi * py
                 b[j, 2] -= mi * pz
-                b[j, 3] += mi * vg
-                b[j, 4] -= mi * wxgx
-                b[j, 5] -= mi * wxgy
-                b[j, 6] -= mi * wxgz
-                b[j, 7] -= mi * wygx
-                b[j, 8] -= mi * wygy
-                b[j, 9] -= mi * wygz
-                b[j, 10] -= mi * wzgx
-                b[j, 11] -= mi * wzgy
-                b[j, 12] -= mi * wzgz
+                b[j, 3] += mi * vgj
+                b[j, 4] -= mi * jxgx
+                b[j, 5] -= mi * jxgy
+                b[j, 6] -= mi * jxgz
+                b[j, 7] -= mi * jygx
+                b[j, 8] -= mi * jygy
+                b[j, 9] -= mi * jygz
+                b[j, 10] -= mi * jzgx
+                b[j, 11] -= mi * jzgy
+                b[j, 12] -= mi * jzgz
                 b[j, 13] -= 0.5 * mi * wf
                 b[j, 14] += 0.5 * mi * pvg
                 b[j, 15] = max(b[j, 15], mmu)
@@ -349,7 +531,7 @@ def rates_half(D, s, mu, offsets, nbrs, bounds, h, kind, alpha, beta, buf,
         drho[i] = dr
         du_stress[i] = dst
         du_av[i] = dav
-        ci = D[i, SOUND]
+        ci = csig[i]
         vsig[i] = ci + 0.6 * (alpha * ci + beta * mumax)
         ir = D[i, INVRHO]
         r6 = deviatoric_rate_components(l00 * ir, l01 * ir, l02 * ir, l10 * ir, l11 * ir,

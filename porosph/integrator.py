@@ -28,6 +28,9 @@ from .neighbours import VerletList
 from .particles import Particles
 
 
+AV_SOUND = ("longitudinal", "bulk")
+
+
 @dataclass(frozen=True)
 class NumericalSettings:
     """Numerical choices (not physics).  One frozen setting serves every run.
@@ -36,7 +39,14 @@ class NumericalSettings:
     alpha, beta: Monaghan artificial viscosity; cfl: Courant factor on the signal speed;
     skin: Verlet-list skin as a fraction of the kernel support; artificial_stress: epsilon of
     Monaghan's (2000) artificial stress against the tensile instability (0 = off, the frozen
-    setting; 3-D solver only; a study option, see the performance chapter)."""
+    setting; 3-D solver only; a study option, see the performance chapter); approach_cfl:
+    C of dt <= C h / v_approach, v_approach the largest relative speed of any two
+    particles (bounded by the spread of the velocities), so that no pair closes more than
+    C h in a step -- before contact the signal speed knows nothing of the approaching body
+    (0 = off); gradient_correction: the kernel-gradient (tensorial) correction, see
+    equations.correction_half; av_sound: the sound speed in the artificial viscosity,
+    'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
+    (the group code's for the Sirono EOS)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -45,15 +55,24 @@ class NumericalSettings:
     cfl: float = 0.3
     skin: float = 0.1
     artificial_stress: float = 0.0
+    approach_cfl: float = 0.0
+    gradient_correction: bool = False
+    av_sound: str = "longitudinal"
 
     def __post_init__(self):
         kernel_id(self.kernel)
+        if not isinstance(self.gradient_correction, bool):
+            raise ValueError(f"gradient_correction={self.gradient_correction!r} must be "
+                             "True or False")
+        if self.av_sound not in AV_SOUND:
+            raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
         for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
                              ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
-                             ("artificial_stress", 0.0, 1.0)):
+                             ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0)):
             val = getattr(self, name)
-            if not (lo <= val <= hi):
-                raise ValueError(f"{name}={val} is outside its valid range [{lo}, {hi}]")
+            if isinstance(val, bool) or not isinstance(val, (int, float)) \
+                    or not (lo <= val <= hi):
+                raise ValueError(f"{name}={val!r} is outside its valid range [{lo}, {hi}]")
 
 
 def set_threads(threads: int) -> None:
@@ -77,14 +96,17 @@ def _signal_modulus(phi, p, k_ref, sigma_paper, sigma_eos):
 
 
 @nb.njit(parallel=True, cache=True)
-def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_factor,
-             shear_to_bulk, shear_factor, radial_return):
+def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, csig, sigma_factor,
+             shear_to_bulk, shear_factor, radial_return, sigma_floor_phi, av_bulk):
     """Pressure and yielded deviator of a (predicted) state, reference state untouched;
-    packs everything the pair loop reads about particle j into row j of D."""
+    packs everything the pair loop reads about particle j into row j of D.  ``csig``: the
+    longitudinal signal speed (time step); the sound speed packed for the artificial
+    viscosity is the same, or with ``av_bulk`` the bulk speed sqrt(K/rho'_0) of the
+    particle's elastic line."""
     for i in nb.prange(rho.shape[0]):
         r = rho[i]
         phi = r / rho_s
-        sig, sig_eos, t, y = strengths_nb(phi, sigma_factor, shear_factor)
+        sig, sig_eos, t, y = strengths_nb(phi, sigma_factor, shear_factor, sigma_floor_phi)
         p = eos_trial_from(r, rho_ref[i], k_ref[i], sig_eos, t)
         f = von_mises_factor(j2_invariant(s_in[i]), y, radial_return)
         for q in range(6):
@@ -92,6 +114,9 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, sigma_fact
         mu[i] = shear_to_bulk * k_ref[i]
         c = math.sqrt((_signal_modulus(phi, p, k_ref[i], sig, sig_eos)
                        + 4.0 / 3.0 * mu[i]) / r)
+        csig[i] = c
+        if av_bulk:
+            c = math.sqrt(k_ref[i] / rho_ref[i])
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
 
 
@@ -104,6 +129,22 @@ def _step_limits(vsig, acc):
         vmax = max(vmax, vsig[i])
         a2 = max(a2, acc[i, 0] * acc[i, 0] + acc[i, 1] * acc[i, 1] + acc[i, 2] * acc[i, 2])
     return vmax, a2
+
+
+@nb.njit(cache=True)
+def approach_speed(v):
+    """Upper bound of |v_i - v_j| over all pairs: the norm of the per-component spread
+    max_i v_i - min_i v_i (exact for two rigid bodies moving along one axis)."""
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for i in range(v.shape[0]):
+        for q in range(3):
+            lo[q] = min(lo[q], v[i, q])
+            hi[q] = max(hi[q], v[i, q])
+    s2 = 0.0
+    for q in range(3):
+        s2 += (hi[q] - lo[q]) ** 2
+    return math.sqrt(s2)
 
 
 @nb.njit(parallel=True, cache=True)
@@ -137,11 +178,12 @@ def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
 
 @nb.njit(parallel=True, cache=True)
 def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor,
-            radial_return, tension_update, yield_modulus):
+            radial_return, tension_update, yield_modulus, sigma_floor_phi):
     """Irreversible plasticity: EOS reference-state update and von Mises scaling."""
     for i in nb.prange(rho.shape[0]):
         # the strengths at the committed density, once (they serve the EOS and von Mises)
-        _, sig_eos, t, y = strengths_nb(rho[i] / rho_s, sigma_factor, shear_factor)
+        _, sig_eos, t, y = strengths_nb(rho[i] / rho_s, sigma_factor, shear_factor,
+                                        sigma_floor_phi)
         p[i], rho_ref[i], k_ref[i], regime[i] = eos_update_from(
             rho[i], rho_ref[i], k_ref[i], rho_s, sig_eos, t, tension_update, yield_modulus)
         f = von_mises_factor(j2_invariant(s[i]), y, radial_return)
@@ -184,6 +226,10 @@ class Integrator:
         self._s_y = np.zeros((n, 6))
         self._mu = np.zeros(n)
         self._D = np.zeros((n, equations.PACK_WIDTH))
+        self.csig = np.zeros(n)  # longitudinal signal speed (time step)
+        # kernel-gradient correction matrices (symmetric, xx yy zz xy xz yz); unused rows
+        # when the correction is off
+        self._C = np.zeros((n if self.settings.gradient_correction else 1, 6))
         self._all_rows = np.ones(n, np.bool_)  # the full pair loop evaluates every row
         self._R = np.zeros((n, 6)) if self.settings.artificial_stress > 0 else None
         # kernel at the mean particle spacing: the reference of the artificial-stress weight
@@ -191,15 +237,28 @@ class Integrator:
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
-        P = self.P
-        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
-                self.material.sigma_factor, self.material.shear_factor,
-                self.material.radial_return, self.material.tension_update,
-                self.material.yield_modulus)
+        self._commit_state()
         self._maybe_rebuild()
-        self._evaluate(P.v, P.rho, P.s)
+        self._evaluate(self.P.v, self.P.rho, self.P.s)
 
     # -- pieces ---------------------------------------------------------------------
+    def project_state(self, v, rho, s, m=None):
+        """Pressures, yielded deviators (self._s_y), shear moduli and the packed rows D of
+        a (predicted) state: what every pair loop reads.  ``m``: the masses the pair loop
+        weighs with (the axisymmetric solver's planar ones), default the particles'."""
+        P, mat = self.P, self.material
+        _project(P.x, v, P.m if m is None else m, rho, P.rho_ref, P.k_ref, s, self.rho_s,
+                 self._s_y, self._mu, self._D, self.csig, mat.sigma_factor,
+                 mat.shear_to_bulk, mat.shear_factor, mat.radial_return, mat.sigma_floor_phi,
+                 self.settings.av_sound == "bulk")
+
+    def _commit_state(self):
+        """Commit plasticity of the current state (EOS reference states, von Mises)."""
+        P, mat = self.P, self.material
+        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
+                mat.sigma_factor, mat.shear_factor, mat.radial_return, mat.tension_update,
+                mat.yield_modulus, mat.sigma_floor_phi)
+
     def _maybe_rebuild(self):
         if self.nlist.needs_rebuild(self.P.x):
             order = self.nlist.rebuild(self.P.x)
@@ -211,14 +270,16 @@ class Integrator:
     def _evaluate(self, v, rho, s):
         """Rates at the current positions for the given (predicted) v, rho, S."""
         P, st = self.P, self.settings
-        _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
-                 self._D, self.material.sigma_factor, self.material.shear_to_bulk,
-                 self.material.shear_factor, self.material.radial_return)
+        self.project_state(v, rho, s)
+        corrected = st.gradient_correction
         if self.pairs == "full":
-            equations.rates(self._D, self._s_y, self._mu, self.nlist.offsets,
-                            self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
-                            self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig,
-                            self._all_rows)
+            if corrected:
+                equations.correction_full(self._D, self.nlist.offsets, self.nlist.indices,
+                                          self.h, self.kind, self._all_rows, self._C)
+            equations.rates(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
+                            self.nlist.offsets, self.nlist.indices, self.h, self.kind,
+                            st.alpha, st.beta, self.acc, self.drho, self.ds, self.dus,
+                            self.dua, self.vsig, self._all_rows)
             self._artificial_stress()
             return
         nchunk = max(1, nb.get_num_threads())
@@ -228,10 +289,13 @@ class Integrator:
             self._bounds = None
         if self._bounds is None:
             self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
-        equations.rates_half(self._D, self._s_y, self._mu, self.nlist.offsets,
-                             self.nlist.indices, self._bounds, self.h, self.kind, st.alpha,
-                             st.beta, self._buf, self.acc, self.drho, self.ds, self.dus,
-                             self.dua, self.vsig)
+        if corrected:
+            equations.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
+                                      self._bounds, self.h, self.kind, self._buf, self._C)
+        equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
+                             self.nlist.offsets, self.nlist.indices, self._bounds, self.h,
+                             self.kind, st.alpha, st.beta, self._buf, self.acc, self.drho,
+                             self.ds, self.dus, self.dua, self.vsig)
         self._artificial_stress()
 
     def _artificial_stress(self):
@@ -297,6 +361,10 @@ class Integrator:
         amax = math.sqrt(a2max)
         if amax > 0.0:
             dt = min(dt, 0.25 * math.sqrt(self.h / amax))
+        if st.approach_cfl > 0.0:
+            va = approach_speed(self.P.v)
+            if va > 0.0:
+                dt = min(dt, st.approach_cfl * self.h / va)
         return dt
 
     def step(self, dt: float | None = None) -> float:
@@ -314,10 +382,7 @@ class Integrator:
         self._evaluate(self._v_p, self._rho_p, self._s_p)
         _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
               P.u_av, self.dua, half)
-        _commit(P.rho, P.rho_ref, P.k_ref, P.s, self.rho_s, self.p, self.regime,
-                self.material.sigma_factor, self.material.shear_factor,
-                self.material.radial_return, self.material.tension_update,
-                self.material.yield_modulus)
+        self._commit_state()
         self.t += dt
         self.steps += 1
         self.dt = dt

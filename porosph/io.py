@@ -8,10 +8,13 @@ returns a ``pyvista.PolyData`` when pyvista is installed.
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import subprocess
 import tempfile
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -52,14 +55,30 @@ def dumps(record: dict) -> str:
     return json.dumps(record, indent=2, sort_keys=False, default=_default, allow_nan=True)
 
 
-def write_json_atomic(path: str | os.PathLike, record: dict) -> Path:
-    """Write JSON so that a reader never sees a partial file: temp file + fsync + rename."""
+#: Temporary files are named ".<target name>.<random>.part": hidden, and matched by no
+#: reader's glob ("*.json", "*.npz"), so a write killed half-way is never read as a result.
+TEMP_SUFFIX = ".part"
+
+
+class DamagedFile(ValueError):
+    """A record, checkpoint or baseline that cannot be read as one (named in the message)."""
+
+
+class Busy(ValueError):
+    """Another process holds the lock of a run, checkpoint or record."""
+
+
+def _temp_beside(path: Path):
+    return tempfile.mkstemp(prefix=f".{path.name}.", suffix=TEMP_SUFFIX, dir=path.parent)
+
+
+def _write_atomic(path, write) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+    fd, tmp = _temp_beside(path)
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(dumps(record))
+        with os.fdopen(fd, "wb") as f:
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o644)  # mkstemp makes it private; a record is for everyone to read
@@ -71,9 +90,93 @@ def write_json_atomic(path: str | os.PathLike, record: dict) -> Path:
     return path
 
 
+def write_json_atomic(path: str | os.PathLike, record: dict) -> Path:
+    """Write JSON so that a reader never sees a partial file: temp file + fsync + rename."""
+    return _write_atomic(path, lambda f: f.write(dumps(record).encode()))
+
+
+def write_npz_atomic(path: str | os.PathLike, arrays: dict) -> Path:
+    """np.savez under a unique temporary name, then rename (two writers never share it)."""
+    return _write_atomic(path, lambda f: np.savez(f, **arrays))
+
+
+def remove_stale_temps(directory, older_than_s: float = 60.0, lock_for=None) -> int:
+    """Delete temporary files a killed writer left in ``directory``; returns how many.
+
+    ``lock_for(target_name)``: the lock file its writers hold (see :func:`exclusive`); a
+    temporary whose lock is free has no live writer and goes at once.  Without it, only
+    temporaries older than ``older_than_s`` go (a live write takes milliseconds)."""
+    d = Path(directory)
+    if not d.is_dir():
+        return 0
+    now = time.time()
+    gone = 0
+    for p in d.glob(f".*{TEMP_SUFFIX}"):
+        target = p.name[1:].rsplit(".", 2)[0]  # ".<target>.<random>.part"
+        try:
+            if lock_for is not None:
+                with exclusive(lock_for(target), f"{target}"):
+                    p.unlink(missing_ok=True)
+            elif now - p.stat().st_mtime > older_than_s:
+                p.unlink()
+            else:
+                continue
+            gone += 1
+        except (Busy, FileNotFoundError):
+            pass
+    return gone
+
+
 def read_json(path) -> dict:
     with open(path) as f:
         return json.load(f)
+
+
+def read_json_object(path, what: str = "file") -> dict:
+    """A JSON object from ``path``; a missing, truncated or non-object file raises
+    :class:`DamagedFile` naming it."""
+    try:
+        with open(path) as f:
+            obj = json.load(f)
+    except FileNotFoundError:
+        raise DamagedFile(f"{what} {path} does not exist") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise DamagedFile(f"{what} {path} is damaged: {type(e).__name__}: {e}") from None
+    if not isinstance(obj, dict):
+        raise DamagedFile(f"{what} {path} is damaged: a JSON {type(obj).__name__}, not an "
+                          "object")
+    return obj
+
+
+@contextmanager
+def exclusive(path, what: str):
+    """Hold an exclusive lock on ``path`` (a lock file beside the thing it guards) for the
+    block; another holder raises :class:`Busy` at once.  The kernel drops the lock when its
+    process dies, so a killed run never leaves a stale lock behind."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    f = open(path, "a+")
+    try:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            # the holder removes the file when done: a lock on a removed file is no lock
+            if not path.exists() or os.stat(path).st_ino != os.fstat(f.fileno()).st_ino:
+                raise BlockingIOError
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "?"
+            raise Busy(f"{what} is in use by another process (pid {holder}; lock "
+                       f"{path})") from None
+        f.seek(0)
+        f.truncate()
+        f.write(str(os.getpid()))
+        f.flush()
+        try:
+            yield path
+        finally:
+            path.unlink(missing_ok=True)  # while still locked: no debris left behind
+    finally:
+        f.close()
 
 
 class SnapshotWriter:

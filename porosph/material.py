@@ -217,12 +217,13 @@ def yield_strength_nb(phi, shear_factor):
 
 
 @nb.njit(cache=True, inline="always")
-def strengths_nb(phi, sigma_factor, shear_factor):
+def strengths_nb(phi, sigma_factor, shear_factor, sigma_floor_phi=0.0):
     """(Sigma_paper, Sigma_EOS, T, Y) at phi with one evaluation of each strength law: the
     hot loops need all of them for every particle, and the power laws dominate their cost.
     Identical, bit for bit, to compressive_strength_nb, compaction_strength_nb,
-    tensile_strength_nb and yield_strength_nb called one by one."""
-    sig = compressive_strength_nb(phi)
+    tensile_strength_nb and yield_strength_nb called one by one.  ``sigma_floor_phi`` > 0:
+    below that filling factor Sigma keeps its value there (MaterialVariant)."""
+    sig = compressive_strength_nb(phi if phi >= sigma_floor_phi else sigma_floor_phi)
     t = tensile_strength_nb(phi)
     return sig, _scaled(sig, sigma_factor), t, _scaled(shear_strength_from(sig, t), shear_factor)
 
@@ -244,7 +245,12 @@ class MaterialVariant:
     of setting at a lower density — the paper moves phi' down in tension);
     line_modulus='yield' gives the new line the modulus K(phi) of the yield density and
     puts it through the yield point, phi' = phi / (1 + p / K(phi)), instead of the
-    paper's implicit p = K(phi')(phi/phi' - 1) ('reference')."""
+    paper's implicit p = K(phi')(phi/phi' - 1) ('reference').
+
+    sigma_floor_phi: the paper's Sigma(phi) is defined on (phi1, phi2) only; 0 (physics v2)
+    sets Sigma = 0, hence Y = 0, below phi1; a value phi_f holds Sigma at Sigma(phi_f) below
+    phi_f (physics v3: 0.125, where the group code's Sirono strength switches to a constant),
+    so stretched material keeps a shear strength."""
 
     sigma_factor: float = 1.0
     shear_to_bulk: float = SHEAR_TO_BULK
@@ -252,8 +258,12 @@ class MaterialVariant:
     radial_return: bool = False
     tension_update: bool = True
     line_modulus: str = "reference"
+    sigma_floor_phi: float = 0.0
 
     def __post_init__(self):
+        if not (self.sigma_floor_phi == 0.0 or PHI_1 < self.sigma_floor_phi < 0.2):
+            raise ValueError(f"sigma_floor_phi={self.sigma_floor_phi!r} must be 0 (Sigma = 0 "
+                             f"below phi1) or in ({PHI_1}, 0.2)")
         if not (self.sigma_factor > 0):
             raise ValueError(f"sigma_factor={self.sigma_factor} must be > 0 (inf allowed)")
         if not (self.shear_factor > 0):
@@ -444,6 +454,9 @@ def elastic_energy_density(rho, rho_ref, k_ref, s, mu):
 
 def check_filling_factor(phi, name="phi"):
     """Raise ValueError unless PHI_1 < phi < PHI_2 (the model's valid range)."""
+    if isinstance(phi, (bool, str, bytes)) or not np.isscalar(phi):
+        raise ValueError(f"{name}={phi!r} must be a number in ({PHI_1}, {PHI_2}) "
+                         "(filling factor)")
     phi = float(phi)
     if not (PHI_1 < phi < PHI_2) or not np.isfinite(phi):
         raise ValueError(f"{name}={phi!r} is outside the model's range ({PHI_1}, {PHI_2}) "

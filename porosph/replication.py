@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import checks, io
 
-#: Bumped whenever a change can alter simulation outcomes (physics or numerics).
-PHYSICS_VERSION = 2
+#: The default physics version (porosph.physics: the frozen setting of each version).
+from .physics import FROZEN as PHYSICS_VERSIONS, PHYSICS_VERSION, check_version  # noqa: E402,F401
 
 PAPER_SPACING_MM = 2.6
 #: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm:
@@ -34,9 +34,24 @@ TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
 TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1", "axisym": "a1"}
 GEOMETRIES = {"3d": "x", "axisym": "a", "quarter": "q"}
 
-ROOT = Path(__file__).resolve().parents[1]
-PUBLISHED = ROOT / "data" / "published"
-RESULTS = ROOT / "data" / "results"
+#: The paper's tables ship inside the package (found from an installed package too).
+PUBLISHED = Path(__file__).resolve().parent / "published"
+
+
+def data_root() -> Path:
+    """Where records, baselines and studies live: $POROSPH_DATA if set, else the checkout's
+    ``data/`` when the package runs from one, else ``./data``."""
+    env = os.environ.get("POROSPH_DATA")
+    if env:
+        return Path(env)
+    checkout = Path(__file__).resolve().parents[1]
+    if (checkout / "pyproject.toml").exists() and (checkout / "data").is_dir():
+        return checkout / "data"
+    return Path.cwd() / "data"
+
+
+ROOT = data_root().parent
+RESULTS = data_root() / "results"
 
 
 def tier_name(tier: str) -> str:
@@ -80,6 +95,10 @@ class Scenario:
     rotate_target: float = 0.0
     rotate_projectile: float = 0.0
     jitter: float = 0.0
+
+    def __post_init__(self):
+        from .scenes import validate_bodies
+        validate_bodies(self.R_t, self.R_p, self.phi, self.v)
 
     @property
     def config(self):
@@ -206,26 +225,71 @@ def record_dir(tier: str, root: Path | str | None = None,
     return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}"
 
 
-def record_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
-    return record_dir(tier, root) / (sc.stem(tier_spacing(tier)) + ".json")
+def record_path(sc: Scenario, tier: str, root: Path | None = None,
+                physics_version: int | None = None) -> Path:
+    return record_dir(tier, root, physics_version) / (sc.stem(tier_spacing(tier)) + ".json")
+
+
+def record_problem(rec) -> str | None:
+    """Why a parsed record cannot be used as a result (None: it can).  A record is an
+    object with a valid ``scenario``; status 'ok' also needs the outcome fields."""
+    if not isinstance(rec, dict):
+        return f"a JSON {type(rec).__name__}, not an object"
+    s = rec.get("scenario")
+    if not isinstance(s, dict):
+        return "no 'scenario' object"
+    try:
+        sc = Scenario(**s)
+        for k in ("phi", "R_t", "R_p", "v"):
+            checks.positive(f"scenario.{k}", getattr(sc, k))
+    except (TypeError, ValueError) as e:
+        return f"invalid scenario ({e})"
+    status = rec.get("status")
+    if not isinstance(status, str):
+        return "no 'status'"
+    if status == "ok":
+        if not isinstance(rec.get("growth"), bool):
+            return "status 'ok' without a growth outcome (true/false)"
+        for k in ("m1", "m_t"):
+            if isinstance(rec.get(k), bool) or not isinstance(rec.get(k), (int, float)):
+                return f"status 'ok' without a number '{k}'"
+    return None
+
+
+def record_lock(path: Path) -> Path:
+    """The lock a run holds on its record while it simulates and writes it."""
+    return path.with_name(f".{path.stem}.lock")
 
 
 def load_records(tier: str, root: Path | None = None,
-                 physics_version: int | None = None) -> dict:
+                 physics_version: int | None = None, damaged: list | None = None) -> dict:
     """Finished records of a tier by Scenario (failed runs included, flagged); an older
-    ``physics_version`` reads the records kept from before a physics change."""
+    ``physics_version`` reads the records kept from before a physics change.
+
+    Hidden files (temporaries, locks) are never read.  A record that cannot be read or
+    used (truncated, not an object, no scenario, 'ok' without an outcome) is never taken
+    for a result: it is left out with a warning naming it, and appended to ``damaged``
+    as (path, reason) when a list is given (a sweep then runs that scenario again)."""
+    import warnings
     out = {}
     d = record_dir(tier, root, physics_version)
     if not d.exists():
         return out
     for p in sorted(d.glob("*.json")):
+        if p.name.startswith("."):
+            continue
         try:
-            rec = io.read_json(p)
-        except (OSError, json.JSONDecodeError):
-            continue  # never produced by our atomic writes; ignore foreign debris
-        s = rec.get("scenario")
-        if s:
-            out[Scenario(**s)] = rec
+            rec = io.read_json_object(p, "record")
+            why = record_problem(rec)
+        except io.DamagedFile as e:
+            why = str(e)
+        if why is not None:
+            msg = why if why.startswith("record ") else f"record {p} is damaged: {why}"
+            warnings.warn(msg + "; ignored", RuntimeWarning, stacklevel=2)
+            if damaged is not None:
+                damaged.append((p, why))
+            continue
+        out[Scenario(**rec["scenario"])] = rec
     return out
 
 
@@ -242,8 +306,12 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
                  max_wall_s: float | None = None, t_end: float = 1.0,
                  early_stop: bool = True, settings: dict | None = None,
                  material: dict | None = None, checkpoint: bool = False,
-                 stop_after_steps: int | None = None) -> dict:
+                 stop_after_steps: int | None = None,
+                 physics_version: int | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
+
+    ``physics_version`` (default PHYSICS_VERSION): the frozen setting and material model it
+    runs with (porosph.physics) and the records directory p<version> it writes to.
 
     ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
     not committed) and, with ``max_wall_s`` or ``stop_after_steps`` (of this call), pause
@@ -255,37 +323,61 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
-    from .integrator import NumericalSettings, set_threads
-    from .simulation import check_stop_after_steps, run_collision
+    from .integrator import set_threads
+    from .physics import axisym_available
+    from .simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    if tier_geometry(tier) == "axisym" and not axisym_available(version):
+        raise ValueError(f"physics_version={version} is not available in the axisymmetric "
+                         f"tier {tier_name(tier)} (gradient correction): valid there are "
+                         f"{[v for v in PHYSICS_VERSIONS if axisym_available(v)]}")
     if threads:
         set_threads(threads)
-    path = record_path(sc, tier, root)
+    path = record_path(sc, tier, root, version)
+    try:
+        with io.exclusive(record_lock(path), f"record {path}"):
+            return _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings,
+                                   material, checkpoint, stop_after_steps, version)
+    except io.Busy as e:  # another sweep or bisection is running this scenario
+        return dict(status="busy", error=str(e), scenario=asdict(sc))
+
+
+def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, material,
+                    checkpoint, stop_after_steps, version) -> dict:
+    from .physics import frozen_material, frozen_settings
+    from .simulation import DECIDING_STOPS, run_collision
+    if path.exists():  # finished while this caller waited for the lock
+        try:
+            rec = io.read_json_object(path, "record")
+            if record_problem(rec) is None:
+                return rec
+        except io.DamagedFile:
+            pass  # damaged: run it again and replace it
     t0 = time.perf_counter()
     try:
-        ns = NumericalSettings(**(settings or {}))
+        ns = frozen_settings(version, **(settings or {}))
         scene = scene_of(sc, tier, ns.h_factor)
         from .material import MaterialVariant
         ck = path.with_suffix(".ckpt.npz") if checkpoint else None
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
-                            early_stop=early_stop, material=MaterialVariant(**(material or {})),
+                            early_stop=early_stop, material=frozen_material(version, **(material or {})),
                             checkpoint_path=ck, stop_after_steps=stop_after_steps)
-        rec["status"] = "ok" if rec["stop_reason"] in ("t_end", "fragmented", "decided") \
-            else rec["stop_reason"]
+        rec["status"] = "ok" if rec["stop_reason"] in DECIDING_STOPS else rec["stop_reason"]
         if rec["status"] == "paused":
             return rec
     except Exception as e:  # recorded, and the sweep goes on
         rec = dict(status="failed", error=f"{type(e).__name__}: {e}",
                    traceback=traceback.format_exc(), wall_s=time.perf_counter() - t0,
                    provenance=io.provenance())
-    rec.update(scenario=asdict(sc), tier=tier_name(tier), physics_version=PHYSICS_VERSION)
+    rec.update(scenario=asdict(sc), tier=tier_name(tier), physics_version=version)
     io.write_json_atomic(path, rec)
     return rec
 
 
-UNFINISHED = ROOT / "data" / "study" / "unfinished"
+UNFINISHED = data_root() / "study" / "unfinished"
 
 
 def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
@@ -330,17 +422,30 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
 
 
 def _run_job(args):
-    sc, tier, root, threads, max_wall_s, early_stop, settings, material = args
+    sc, tier, root, threads, max_wall_s, early_stop, settings, material, version = args
     rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
-                       settings=settings, material=material)
+                       settings=settings, material=material, physics_version=version)
     return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
+
+
+def _end_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
+    """Worker initializer: exit as soon as the sweep that started this worker is gone
+    (SIGKILL or SIGTERM to the parent leaves no orphan running or writing records)."""
+    import threading
+
+    def watch():
+        while True:
+            time.sleep(poll_s)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="porosph-parent-watch").start()
 
 
 def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
           threads: int | None = None, scheduler: str | None = None,
           max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
           early_stop: bool = True, settings: dict | None = None,
-          material: dict | None = None):
+          material: dict | None = None, physics_version: int | None = None):
     """Run every scenario without a finished record at ``tier``; returns the records.
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
@@ -351,17 +456,28 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
     from tqdm.auto import tqdm
 
     tier = tier_name(tier)
-    done = load_records(tier, root)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    import numba
+    ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
+    if threads is not None:
+        checks.whole("threads", threads, 1, numba.config.NUMBA_NUM_THREADS)
+    if workers is not None:
+        checks.whole("workers", workers, 1, 256)
+    if max_wall_s is not None:
+        checks.positive("max_wall_s", max_wall_s, "seconds per run")
+    if root is not None:
+        checks.writable_dir("root", root)
+    d = record_dir(tier, root, version)  # temporaries of a killed sweep, no writer alive:
+    io.remove_stale_temps(d, lock_for=lambda name: record_lock(d / name))
+    done = load_records(tier, root, version)  # damaged records are left out: run again
     todo = [s for s in dict.fromkeys(scenarios)
             if s not in done or (rerun_failed and done[s].get("status") != "ok")]
-    import numba
     # the default never asks for more threads than numba's pool (NUMBA_NUM_THREADS) holds
-    ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
     if threads is None:
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:
         workers = max(1, ncores // threads)
-    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material)
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material, version)
             for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
@@ -383,13 +499,14 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
             ctx = mp.get_context("spawn")  # numba/OpenMP state is not fork-safe
-            with ProcessPoolExecutor(workers, mp_context=ctx) as ex:
+            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_end_with_parent,
+                                     initargs=(os.getpid(),)) as ex:
                 for fut in done_iter([ex.submit(_run_job, j) for j in jobs]):
                     fut.result()
                     bar.update()
     finally:
         bar.close()
-    recs = load_records(tier, root)
+    recs = load_records(tier, root, version)
     return {s: recs[s] for s in dict.fromkeys(scenarios) if s in recs}
 
 
@@ -397,7 +514,8 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
                      bracket: Bracket | None = None, max_runs: int = 12,
                      threads: int | None = None, progress: bool = False,
                      v_max: float = 30.0, settings: dict | None = None,
-                     checkpoint: bool = False, **lattice) -> dict:
+                     checkpoint: bool = False, physics_version: int | None = None,
+                     **lattice) -> dict:
     """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
     (default: the published one; one-sided brackets are widened by factors of 1.5, never
     beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
@@ -407,7 +525,21 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     ``checkpoint`` (3-D tiers; ignored by the ghost solvers): each run keeps its state beside
     its record, so a bisection killed mid-run (SIGTERM, a session's end) continues that run
     where it stopped when called again, instead of starting it over."""
+    from .scenes import validate_bodies
     phi, R_t, R_p = config
+    validate_bodies(R_t, R_p, phi)
+    tier_name(tier)
+    checks.positive("tol", tol, "m/s")
+    checks.whole("max_runs", max_runs, 1)
+    from .scenes import V_MAX
+    checks.number("v_max", v_max, 0.0, V_MAX, lo_open=True, unit="m/s")
+    for name, v in (("bracket.v_grow", bracket and bracket.v_grow),
+                    ("bracket.v_frag", bracket and bracket.v_frag)):
+        if v is not None:
+            checks.number(name, v, 0.0, V_MAX, lo_open=True, unit="m/s")
+    if root is not None:
+        checks.writable_dir("root", root)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
     checkpoint = checkpoint and tier_geometry(tier) == "3d"
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
@@ -416,9 +548,9 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
 
     def outcome(v):
         sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
-        path = record_path(sc, tier, root)
-        rec = io.read_json(path) if path.exists() else run_scenario(
-            sc, tier, root, threads, settings=settings, checkpoint=checkpoint)
+        rec = load_records(tier, root, version).get(sc) or run_scenario(
+            sc, tier, root, threads, settings=settings, checkpoint=checkpoint,
+            physics_version=version)
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))
@@ -466,7 +598,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     configs.csv and fits.csv under ``out_dir`` when given."""
     tier = tier_name(tier)
     rows = published_runs()
-    physics_version = physics_version or PHYSICS_VERSION
+    physics_version = physics_version or PHYSICS_VERSION  # reading: any version's records
     recs = load_records(tier, root, physics_version)
     pub_b = published_brackets(rows)
     row_out = []
@@ -549,6 +681,41 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     return res
 
 
+def version_summary(tier: str, physics_version: int, root: Path | None = None) -> dict:
+    """One physics version at one tier, as the fidelity chapter compares versions: table
+    rows and distinct runs agreeing (growth and fragmentation rows apart), thresholds inside
+    the published bracket, mean |v_th - published| per filling factor, the median share of
+    E_init taken by the artificial viscosity, the largest filling factor reached and the
+    wall time per run (table rows only; configurations bracketed by both)."""
+    res = compare(tier, root=root, physics_version=physics_version)
+    recs = load_records(tier, root, physics_version)
+    table = {r["scenario"] for r in published_runs()}
+    ok = [r for s, r in recs.items() if s in table and r.get("status") == "ok"]
+    by_phi = defaultdict(list)
+    for c in res["configs"]:
+        if c["delta_v_th"] is not None:
+            by_phi[c["phi"]].append(abs(c["delta_v_th"]))
+    s = res["summary"]
+
+    def med(vals):
+        vals = [v for v in vals if v is not None]
+        return float(np.median(vals)) if vals else None
+    return dict(tier=s["tier"], physics_version=physics_version,
+                distinct=f"{s['distinct_agree']}/{s['distinct_simulated']}",
+                rows=f"{s['rows_agree']}/{s['rows_simulated']}",
+                growth_rows=f"{s['growth_rows_agree']}/{s['growth_rows_simulated']}",
+                fragmentation_rows=(f"{s['fragmentation_rows_agree']}/"
+                                    f"{s['fragmentation_rows_simulated']}"),
+                thresholds_inside=f"{s['configs_inside_bracket']}/{s['configs_with_both']}",
+                mean_abs_dv_by_phi={f"{k:g}": float(np.mean(v))
+                                    for k, v in sorted(by_phi.items())},
+                av_share_median=med([(r.get("energy") or {}).get("artificial_viscosity", 0.0)
+                                     / r["E_init"] for r in ok if r.get("E_init")]),
+                phi_max_median=med([max(r["history"]["phi_max"]) for r in ok
+                                    if r.get("history", {}).get("phi_max")]),
+                wall_s_median=med([r.get("wall_s") for r in ok]), runs=len(ok))
+
+
 def _write_csv(path: Path, rows: list[dict]):
     tmp = path.with_suffix(".csv.tmp")
     with open(tmp, "w", newline="") as f:
@@ -616,7 +783,7 @@ def format_side_by_side(results: list) -> str:
 
 
 # ------------------------------------------------------------------------ CI check ---
-BASELINES = ROOT / "data" / "baselines"
+BASELINES = data_root() / "baselines"
 
 
 def outcome_agreement(recs: dict, rows=None) -> dict:
@@ -700,15 +867,24 @@ def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None) -> di
     return dict(rows=rows, configs=configs, summary=summary)
 
 
-def make_baseline(tier: str, scenarios, root: Path | None = None) -> dict:
+def baseline_name(tier: str, physics_version: int) -> str:
+    """File name of a tier's CI baseline: x4.json for the default version, else
+    x4-p<version>.json."""
+    t = tier_name(tier)
+    return f"{t}.json" if physics_version == PHYSICS_VERSION else f"{t}-p{physics_version}.json"
+
+
+def make_baseline(tier: str, scenarios, root: Path | None = None,
+                  physics_version: int | None = None) -> dict:
     """Baseline from the committed records of ``scenarios`` at ``tier`` (what we measured)."""
-    recs = load_records(tier, root)
+    physics_version = physics_version or PHYSICS_VERSION  # reading: any version's records
+    recs = load_records(tier, root, physics_version)
     missing = [s.name for s in scenarios if s not in recs]
     if missing:
         raise ValueError(f"no record at tier {tier} for: {', '.join(missing)}")
     sel = {s: recs[s] for s in scenarios}
     ag = outcome_agreement(sel)
-    return dict(tier=tier_name(tier), physics_version=PHYSICS_VERSION,
+    return dict(tier=tier_name(tier), physics_version=physics_version,
                 scenarios=[asdict(s) for s in scenarios], agree=ag["agree"],
                 simulated=ag["simulated"], outcomes=ag["outcomes"],
                 wall_s=float(sum(expected_wall(r) for r in sel.values())),  # with early stop
@@ -805,20 +981,37 @@ def budgeted_subset(tier: str, budget_s: float, workers: int = 2,
     return chosen
 
 
+def read_baseline(path) -> dict:
+    """A CI baseline, checked: a missing or damaged file, or one without scenarios, raises
+    io.DamagedFile naming it (a check against nothing must not pass)."""
+    base = io.read_json_object(path, "baseline")
+    need = {"tier": str, "physics_version": int, "scenarios": list, "agree": int,
+            "simulated": int, "outcomes": dict}
+    for k, typ in need.items():
+        if not isinstance(base.get(k), typ) or isinstance(base.get(k), bool):
+            raise io.DamagedFile(f"baseline {path} is damaged: no {typ.__name__} '{k}'")
+    if not base["scenarios"]:
+        raise io.DamagedFile(f"baseline {path} lists no scenarios: it would check nothing")
+    try:
+        [Scenario(**s) for s in base["scenarios"]]
+        tier_name(base["tier"])
+    except (TypeError, ValueError) as e:
+        raise io.DamagedFile(f"baseline {path} is damaged: {e}") from None
+    return base
+
+
 def ci_check(baseline: Path, root: Path, workers: int = 2, progress: bool = True) -> dict:
     """Re-simulate the baseline's scenarios from scratch under ``root`` and compare.
 
     Fails (``passed`` False) if the outcome agreement with the published tables falls
-    below the committed baseline.  Outcome changes against the baseline are listed."""
-    base = io.read_json(baseline)
-    if base["physics_version"] != PHYSICS_VERSION:
-        raise ValueError(f"baseline {baseline} is for physics version "
-                         f"{base['physics_version']}, the code is {PHYSICS_VERSION}: "
-                         "measure a new baseline (porosph baseline) and commit it")
+    below the committed baseline.  Outcome changes against the baseline are listed.  The
+    runs use the physics version the baseline was measured with."""
+    base = read_baseline(baseline)
+    version = check_version(base["physics_version"])  # the version it was measured with
     scen = [Scenario(**s) for s in base["scenarios"]]
     t0 = time.perf_counter()
     recs = sweep(scen, base["tier"], root=root, workers=workers, threads=1,
-                 progress=progress)
+                 progress=progress, physics_version=version)
     ag = outcome_agreement(recs)
     changed = {k: (base["outcomes"].get(k), v) for k, v in ag["outcomes"].items()
                if base["outcomes"].get(k) != v}
@@ -871,7 +1064,7 @@ def record_row(rec: dict) -> dict:
 
 
 # ------------------------------------------------------------------------ snapshots ---
-SNAPSHOTS = ROOT / "data" / "snapshots"
+SNAPSHOTS = data_root() / "snapshots"
 
 
 def snapshot_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import checks
 from .kernels import SUPPORT
 from .material import RHO_S, bulk_modulus, check_filling_factor
 from .particles import PROJECTILE, TARGET, Particles
@@ -126,16 +127,28 @@ class CollisionScene:
         return 0.5 * self.m_t * self.m_p * self.v ** 2 / (self.m_t + self.m_p)
 
 
+#: Highest collision speed accepted [m/s].  The paper's code is valid to about 30 m/s (its
+#: Sect. 5.1: "cannot be used for simulations involving collision velocities above ~30
+#: m/s"), the tables reach 27.5 m/s; beyond it the material model does not apply.
+V_MAX = 30.0
+
+
+def validate_bodies(R_t, R_p, phi, v=None) -> None:
+    """Raise ValueError naming the first invalid body parameter and its valid range: the
+    paper's set-up has a target at least as large as the projectile."""
+    check_filling_factor(phi, "phi")
+    checks.positive("R_t", R_t, "target radius, metres")
+    checks.number("R_p", R_p, 0.0, float(R_t), lo_open=True,
+                  unit=f"projectile radius, metres, at most R_t={float(R_t):g}")
+    if v is not None:
+        checks.number("v", v, 0.0, V_MAX, lo_open=True,
+                      unit="collision speed, m/s; the paper's model holds to ~30 m/s")
+
+
 def validate_collision(R_t, R_p, phi, v, spacing):
     """Raise ValueError naming the first invalid parameter and its valid range."""
-    check_filling_factor(phi, "phi")
-    for name, val in (("R_t", R_t), ("R_p", R_p)):
-        if not (np.isfinite(val) and val > 0):
-            raise ValueError(f"{name}={val} must be a radius > 0 (metres)")
-    if not (np.isfinite(v) and v > 0):
-        raise ValueError(f"v={v} must be a collision speed > 0 (m/s)")
-    if not (np.isfinite(spacing) and spacing > 0):
-        raise ValueError(f"spacing={spacing} must be > 0 (metres)")
+    validate_bodies(R_t, R_p, phi, v)
+    checks.positive("spacing", spacing, "metres")
     rmin = min(R_t, R_p)
     if spacing > 2 * rmin / MIN_ACROSS:
         raise ValueError(f"spacing={spacing} is too coarse: it must be <= "
@@ -157,6 +170,17 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     quarter x > 0, y > 0 of the mirror-symmetric centred lattice (porosph.symmetry); m_t
     and m_p are the full bodies' masses, n_t and n_p the simulated particles."""
     validate_collision(R_t, R_p, phi, v, spacing)
+    # h_factor: the range NumericalSettings accepts; the gap 2h keeps the bodies apart
+    checks.number("h_factor", h_factor, 0.8, 3.0, unit="smoothing length / spacing")
+    checks.number("jitter", jitter, 0.0, 0.5, hi_open=True, unit="fraction of the spacing")
+    checks.positive("rho_s", rho_s, "matrix density, kg/m^3")
+    for name, deg in (("rotate_target", rotate_target),
+                      ("rotate_projectile", rotate_projectile)):
+        checks.number(name, deg, -360.0, 360.0, unit="degrees")
+    if lattice not in LATTICES:
+        raise ValueError(f"lattice={lattice!r} is unknown; valid: {list(LATTICES)}")
+    if anchor not in ANCHORS:
+        raise ValueError(f"anchor={anchor!r} is unknown; valid: {list(ANCHORS)}")
     if geometry not in GEOMETRIES:
         raise ValueError(f"geometry={geometry!r} is unknown; valid: {list(GEOMETRIES)}")
     axisym = geometry == "axisym"

@@ -24,14 +24,18 @@ TOLERANCES = dict(
 
 
 def stress_run(phi: float, v: float, R_p: float, R_t: float = 0.10,
-               spacing: float = 0.012, t_end: float = 0.1, settings=None) -> dict:
-    """Simulate one collision without stopping at fragmentation and measure the checks."""
+               spacing: float = 0.012, t_end: float = 0.1, settings=None,
+               material=None) -> dict:
+    """Simulate one collision without stopping at fragmentation and measure the checks.
+    A projectile larger than the target is simulated as the same collision seen from the
+    other body (the larger one at rest)."""
     from .integrator import Integrator, NumericalSettings
     from .diagnostics import energy_budget
     from .scenes import collision
 
-    scene = collision(R_t, R_p, phi, v, spacing)
-    it = Integrator(scene.particles, scene.spacing, settings or NumericalSettings())
+    scene = collision(max(R_t, R_p), min(R_t, R_p), phi, v, spacing)
+    it = Integrator(scene.particles, scene.spacing, settings or NumericalSettings(),
+                    material=material)
     e0 = energy_budget(it.P)["total"]
     t0 = time.perf_counter()
     dts, worst_speed, finite = [], 0.0, True

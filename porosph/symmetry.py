@@ -77,6 +77,19 @@ def pack_images(D_real, src, image, pos_sign, s_sign, D):
 
 
 @nb.njit(parallel=True, cache=True)
+def mirror_tensor_rows(T, real_row, src, image, s_sign):
+    """Rows of a symmetric tensor field (xx yy zz xy xz yz) for the mirror ghosts: the
+    source particle's row with the components odd under the image's mirror negated."""
+    for r in nb.prange(src.shape[0]):
+        k = image[r]
+        if k == 0:
+            continue
+        i = real_row[src[r]]
+        for q in range(6):
+            T[r, q] = T[i, q] * s_sign[k, q]
+
+
+@nb.njit(parallel=True, cache=True)
 def reflect_across(x, v, s, axis):
     """Particles that drifted across the mirror plane x[axis] = 0 (axis 0 or 1) are their
     own mirror images: put them back.  The stress components odd under that mirror change
@@ -164,25 +177,30 @@ class MirrorIntegrator(GhostIntegrator):
         self._Dc = np.zeros((m, equations.PACK_WIDTH))
         self._sc = np.zeros((m, 6))
         self._muc = np.zeros(m)
+        self._csc = np.zeros(m)
+        self._Cc = np.zeros((m if self.settings.gradient_correction else 1, 6))
         self._out = dict(acc=np.zeros((m, 3)), drho=np.zeros(m), ds=np.zeros((m, 6)),
                          dus=np.zeros(m), dua=np.zeros(m), vsig=np.zeros(m))
 
     def _evaluate(self, v, rho, s):
-        from .integrator import _project
         P, st = self.P, self.settings
-        _project(P.x, v, P.m, rho, P.rho_ref, P.k_ref, s, self.rho_s, self._s_y, self._mu,
-                 self._D, self.material.sigma_factor,
-                 self.material.shear_to_bulk, self.material.shear_factor,
-                 self.material.radial_return)
+        self.project_state(v, rho, s)
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
-        # the pair loop reads S and mu of the rows it evaluates, the particles themselves
+        # the pair loop reads S, mu and c of the rows it evaluates, the particles themselves
         np.take(self._s_y, self._src, axis=0, out=self._sc)
         np.take(self._mu, self._src, out=self._muc)
+        np.take(self.csig, self._src, out=self._csc)
+        real = self._image == 0
+        corrected = st.gradient_correction
+        if corrected:  # the particles' matrices, then their images' (C is a tensor)
+            equations.correction_full(self._Dc, self.nlist.offsets, self.nlist.indices,
+                                      self.h, self.kind, real, self._Cc)
+            mirror_tensor_rows(self._Cc, self._real_row, self._src, self._image, S_SIGN)
         o = self._out
-        equations.rates(self._Dc, self._sc, self._muc, self.nlist.offsets,
-                        self.nlist.indices, self.h, self.kind, st.alpha, st.beta,
-                        o["acc"], o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"],
-                        self._image == 0)
+        equations.rates(self._Dc, self._sc, self._muc, self._csc, self._Cc, corrected,
+                        self.nlist.offsets, self.nlist.indices, self.h, self.kind,
+                        st.alpha, st.beta, o["acc"], o["drho"], o["ds"], o["dus"],
+                        o["dua"], o["vsig"], real)
         rr = self._real_row
         self.acc[:] = o["acc"][rr]
         self.drho[:] = o["drho"][rr]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-D = Path(__file__).resolve().parents[1] / "data" / "published"
+D = Path(__file__).resolve().parents[1] / "porosph" / "published"
 
 
 def _runs():

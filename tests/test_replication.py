@@ -92,7 +92,9 @@ def test_killed_sweep_resumes_losslessly(tmp_path):
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    # pathlib's glob("*.json") matches hidden files too: no temporary may end in .json
     first = {p.name: p.read_text() for p in d.glob("*.json")}
+    assert not [n for n in first if n.startswith(".")]
     assert 1 <= len(first) < 4
     for text in first.values():
         json.loads(text)  # complete, parseable
@@ -100,7 +102,8 @@ def test_killed_sweep_resumes_losslessly(tmp_path):
     assert len(recs) == 4 and all(r["status"] == "ok" for r in recs.values())
     for name, text in first.items():
         assert (d / name).read_text() == text  # finished records untouched
-    assert not [p for p in d.iterdir() if p.suffix != ".json"]  # no temp debris
+    # no temp or lock debris, hidden files included
+    assert not [p.name for p in d.iterdir() if p.suffix != ".json" or p.name.startswith(".")]
 
 
 def test_dask_local_cluster(tmp_path):
@@ -172,7 +175,7 @@ def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
             sc = rp.Scenario(*conf, v)
             io.write_json_atomic(rp.record_path(sc, "ci", tmp_path),
                                  dict(scenario=sc.__dict__, status="ok", growth=True,
-                                      wall_s=wall))
+                                      wall_s=wall, m1=1.0, m_t=1.0))
     got = rp.budgeted_subset("ci", 50.0, workers=2, root=tmp_path)
     assert {s.config for s in got} == {cheap} and len(got) == 2
     assert len(rp.budgeted_subset("ci", 1000.0, workers=2, root=tmp_path)) == 4
@@ -230,7 +233,7 @@ def test_pareto_table_and_front_from_records(tmp_path):
         sc = rp.Scenario(*c, v)
         io.write_json_atomic(rp.record_path(sc, tier, tmp_path),
                              dict(status="ok", growth=grows, wall_s=wall, updates_per_s=1e6,
-                                  n_particles=100, scenario=asdict(sc)))
+                                  n_particles=100, scenario=asdict(sc), m1=1.0, m_t=1.0))
     rows = {r["tier"]: r for r in pa.table([c], ["x4", "x2"], root=tmp_path)}
     assert rows["x4"]["v_th"] == 19.0 and rows["x4"]["abs_error"] == 19.0 - 12.25
     assert rows["x2"]["v_th"] == 11.5 and rows["x2"]["within_published"]  # 0.75 <= 0.25 + 0.5

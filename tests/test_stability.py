@@ -6,9 +6,12 @@ import pytest
 from porosph.stability import TOLERANCES, stress_run
 
 
+@pytest.mark.parametrize("version", [2, 3])
 @pytest.mark.parametrize("phi,v", [(0.15, 17.5), (0.57, 30.0), (0.35, 0.1)])
-def test_extreme_scenes_stay_finite_and_bounded(phi, v):
-    r = stress_run(phi, v, R_p=0.03, R_t=0.05, spacing=0.012, t_end=0.02)
+def test_extreme_scenes_stay_finite_and_bounded(phi, v, version):
+    from porosph.physics import frozen_material, frozen_settings
+    r = stress_run(phi, v, R_p=0.03, R_t=0.05, spacing=0.012, t_end=0.02,
+                   settings=frozen_settings(version), material=frozen_material(version))
     assert r["finite"]
     for k in ("energy_error", "speed_ratio"):
         assert r[k] <= TOLERANCES[k], (k, r)

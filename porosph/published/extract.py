@@ -1,6 +1,6 @@
 """Regenerate runs.csv from the paper's LaTeX source (provenance of the committed file).
 
-    python data/published/extract.py ../shared/paper/000_0e41563ce5eaeb88.txt
+    python porosph/published/extract.py ../shared/paper/000_0e41563ce5eaeb88.txt
 
 Each row of the three simulation tables becomes one CSV row.  Bold rows are the paper's
 "roughly neutral" runs, italic rows the run taken from Geretshauser et al. (2011, the

@@ -1,0 +1,56 @@
+"""Physics versions: the frozen numerical setting and material model behind each records
+directory ``p<version>``.  One setting serves every run of a version; a change that can
+alter an outcome is a new version (records of the old one are kept beside it).
+
+* **v2** -- the paper's equations with porosph's own numerics: uncorrected kernel gradients,
+  the longitudinal sound speed in the artificial viscosity, Sigma = 0 below phi1, no bound
+  of the time step by the approach speed.
+* **v3** -- the numerics of the group's code where the paper is silent (chosen from the
+  verification tests in tests/test_correction.py and the group's open code, before any
+  table row was compared; see the fidelity chapter): the kernel-gradient (tensorial)
+  correction in velocity gradient, density rate, stress force and viscosity; the bulk
+  sound speed sqrt(K/rho'_0) in the viscosity; Sigma held at Sigma(0.125) below
+  phi = 0.125 so stretched material keeps a shear strength; and dt <= 0.3 h / v_approach
+  (no pair closes more than 0.3 h in a step before contact).  3-D solvers only: the
+  axisymmetric solver has no corrected form.
+
+``PHYSICS_VERSION`` is the version the pipeline uses unless told otherwise; it moves to v3
+once the book's tiers have v3 records.
+"""
+from __future__ import annotations
+
+from .integrator import NumericalSettings
+from .material import MaterialVariant
+
+#: The default version of sweeps, comparisons, the CI check and the book.
+PHYSICS_VERSION = 2
+
+FROZEN = {
+    2: dict(settings={}, material={}),
+    3: dict(settings=dict(gradient_correction=True, av_sound="bulk", approach_cfl=0.3),
+            material=dict(sigma_floor_phi=0.125)),
+}
+
+
+def check_version(version) -> int:
+    if isinstance(version, bool) or version not in FROZEN:
+        raise ValueError(f"physics_version={version!r} is unknown; valid: {sorted(FROZEN)}")
+    return int(version)
+
+
+def frozen_settings(version: int | None = None, **overrides) -> NumericalSettings:
+    """The NumericalSettings of a physics version (default: PHYSICS_VERSION), with study
+    ``overrides`` on top (such runs belong under data/study/, never the tier records)."""
+    v = check_version(PHYSICS_VERSION if version is None else version)
+    return NumericalSettings(**{**FROZEN[v]["settings"], **overrides})
+
+
+def frozen_material(version: int | None = None, **overrides) -> MaterialVariant:
+    """The MaterialVariant of a physics version, with hypothesis ``overrides`` on top."""
+    v = check_version(PHYSICS_VERSION if version is None else version)
+    return MaterialVariant(**{**FROZEN[v]["material"], **overrides})
+
+
+def axisym_available(version: int) -> bool:
+    """Whether the axisymmetric fast mode can run a version (no gradient correction)."""
+    return not frozen_settings(version).gradient_correction
