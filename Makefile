@@ -16,10 +16,10 @@ $(STAMP): environment.txt pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/porosph run --rt 10 --rp 6 --phi 0.35 --v 25 --spacing-mm 12 --out runs/demo
 
-# The test command of the README and of CI: the unit/physics suite (about a minute), then
-# the replication check: re-simulate the committed CI subset of the paper's table rows at
-# the ci tier (data/baselines/x4.json, about 10 minutes on 2 cores) and fail if the outcome
-# agreement with the tables falls below the committed baseline.
+# The test command of the README and of CI: the unit/physics suite, then the replication
+# check: re-simulate the committed CI subsets of the paper's table rows at the ci tier (every
+# data/baselines/*.json, one per physics version, about 10 minutes each on 2 cores) and
+# fail if the outcome agreement with the tables falls below a committed baseline.
 test: browser test-fast check
 
 # Debian's chromium for the book's browser check (tests/test_book.py); installed with apt when
@@ -33,7 +33,7 @@ test-fast: $(STAMP) clean-cache
 	$(PY) -m pytest -q
 
 check: $(STAMP)
-	$(VENV)/bin/porosph check --baseline data/baselines/x4.json
+	$(VENV)/bin/porosph check
 
 book: $(STAMP)
 	$(VENV)/bin/porosph book

@@ -1,6 +1,7 @@
 """Execute the notebooks with papermill into book/chapters and build the jupyter-book."""
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,55 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 BOOK = ROOT / "book"
+
+#: MIME type of the page stamps: kept in the executed notebook for the tests, not rendered
+STAMP_MIME = "application/vnd.porosph.stamp+json"
+
+
+def emit_stamp(kind: str, payload: dict) -> None:
+    """Record a page's numbers (``kind``: 'book' or 'verdict') in the executed notebook so
+    that a test can recompute them from the committed records; outside a notebook, print
+    them as one ``<kind>-stamp: {...}`` line."""
+    try:
+        from IPython import get_ipython
+        from IPython.display import display
+        shell = get_ipython()
+    except ImportError:
+        shell = None
+    if shell is None:
+        print(f"{kind}-stamp: " + json.dumps(payload, sort_keys=True))
+        return
+    display({STAMP_MIME: dict(kind=kind, payload=payload)}, raw=True)
+
+
+def stamps(nb, kind: str) -> list[dict]:
+    """The stamps of ``kind`` an executed notebook (nbformat node) holds."""
+    out = []
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            d = o.get("data", {}).get(STAMP_MIME)
+            if d is not None and d["kind"] == kind:
+                out.append(d["payload"])
+            for line in o.get("text", "").splitlines():
+                if line.startswith(f"{kind}-stamp: "):
+                    out.append(json.loads(line[len(kind) + 8:]))
+    return out
+
+
+def tidy(path: Path) -> None:
+    """Book pages show results first: code inputs collapsed (hide-input), the parameters
+    cells (papermill's included) left out of the HTML."""
+    import nbformat
+    nb = nbformat.read(path, as_version=4)
+    for c in nb.cells:
+        if c.cell_type != "code":
+            continue
+        tags = list(c.metadata.get("tags", []))
+        want = "remove-cell" if {"parameters", "injected-parameters"} & set(tags) else \
+            "hide-input"
+        if want not in tags:
+            c.metadata["tags"] = tags + [want]
+    nbformat.write(nb, path)
 
 
 def execute(name: str, out_dir: Path | None = None, parameters: dict | None = None) -> Path:
@@ -17,6 +67,7 @@ def execute(name: str, out_dir: Path | None = None, parameters: dict | None = No
     out.parent.mkdir(parents=True, exist_ok=True)
     pm.execute_notebook(str(NOTEBOOKS / f"{name}.ipynb"), str(out), kernel_name="python3",
                         parameters=parameters or {}, cwd=str(ROOT), progress_bar=False)
+    tidy(out)
     return out
 
 

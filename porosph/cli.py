@@ -189,7 +189,8 @@ def _add_pipeline(sub):
     _add_version(bl)
     bl.set_defaults(func=cmd_baseline)
     ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
-    ck.add_argument("--baseline", type=Path, default=None)
+    ck.add_argument("--baseline", type=Path, default=None,
+                    help="one baseline (default: every data/baselines/*.json)")
     ck.add_argument("--workers", type=int, default=2)
     ck.set_defaults(func=cmd_check)
     bk = sub.add_parser("book", help="execute every notebook with papermill and build the book")
@@ -244,21 +245,27 @@ def cmd_check(args) -> int:
     from . import checks
     from . import replication as rp
     checks.whole("--workers", args.workers, 1, 256)
-    base = args.baseline or rp.BASELINES / "x4.json"
-    rp.read_baseline(base)  # a missing, damaged or empty baseline: refused before any run
-    with tempfile.TemporaryDirectory(prefix="porosph-ci-") as tmp:
-        res = rp.ci_check(base, Path(tmp), workers=args.workers)
-    print(f"porosph check: {res['agree']}/{res['simulated']} runs agree with the tables "
-          f"(baseline {res['baseline_agree']}/{res['baseline_simulated']}); "
-          f"{res['wall_s']:.0f} s wall")
-    for k, (old, new) in res["changed"].items():
-        print(f"  outcome changed vs baseline: {k}: growth {old} -> {new}")
-    for k in res["failed"]:
-        print(f"  run failed: {k}")
-    print("porosph check: " + ("PASSED" if res["passed"] else "FAILED"))
-    # the check is one test; its closing line in the plain form test runners print
-    print(f"check: {int(res['passed'])} passed, {int(not res['passed'])} failed")
-    return 0 if res["passed"] else 1
+    bases = [args.baseline] if args.baseline else sorted(rp.BASELINES.glob("*.json"))
+    if not bases:
+        raise ValueError(f"no baseline in {rp.BASELINES}: measure one (porosph baseline)")
+    for base in bases:  # a missing, damaged or empty baseline: refused before any run
+        rp.read_baseline(base)
+    results = []
+    for base in bases:
+        with tempfile.TemporaryDirectory(prefix="porosph-ci-") as tmp:
+            res = rp.ci_check(base, Path(tmp), workers=args.workers)
+        print(f"porosph check {Path(base).name} (physics v{res['physics_version']}): "
+              f"{res['agree']}/{res['simulated']} runs agree with the tables (baseline "
+              f"{res['baseline_agree']}/{res['baseline_simulated']}); {res['wall_s']:.0f} s wall")
+        for k, (old, new) in res["changed"].items():
+            print(f"  outcome changed vs baseline: {k}: growth {old} -> {new}")
+        for k in res["failed"]:
+            print(f"  run failed: {k}")
+        print("porosph check: " + ("PASSED" if res["passed"] else "FAILED"))
+        results.append(res["passed"])
+    # one test per baseline; the closing line in the plain form test runners print
+    print(f"check: {sum(results)} passed, {len(results) - sum(results)} failed")
+    return 0 if all(results) else 1
 
 
 def cmd_sweep(args) -> int:

@@ -122,13 +122,21 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, csig, sigm
 
 @nb.njit(cache=True)
 def _step_limits(vsig, acc):
-    """max_i v_sig,i and max_i |a_i|^2 in one pass (the time-step limits)."""
+    """max_i v_sig,i and max_i |a_i|^2 in one pass (the time-step limits), with the
+    particles that set them."""
     vmax = 0.0
     a2 = 0.0
+    iv = 0
+    ia = 0
     for i in range(vsig.shape[0]):
-        vmax = max(vmax, vsig[i])
-        a2 = max(a2, acc[i, 0] * acc[i, 0] + acc[i, 1] * acc[i, 1] + acc[i, 2] * acc[i, 2])
-    return vmax, a2
+        if vsig[i] > vmax:
+            vmax = vsig[i]
+            iv = i
+        ai = acc[i, 0] * acc[i, 0] + acc[i, 1] * acc[i, 1] + acc[i, 2] * acc[i, 2]
+        if ai > a2:
+            a2 = ai
+            ia = i
+    return vmax, a2, iv, ia
 
 
 @nb.njit(cache=True)
@@ -237,6 +245,7 @@ class Integrator:
         self.t = 0.0
         self.steps = 0
         self.dt = 0.0
+        self.dt_limit = ("signal", 0)
         self._commit_state()
         self._maybe_rebuild()
         self._evaluate(self.P.v, self.P.rho, self.P.s)
@@ -354,17 +363,24 @@ class Integrator:
         solvers rebuild it from the simulated part)."""
         return self.P, self.p
 
+    #: which limit set the last time step: 'signal', 'acceleration' or 'approach'
+    DT_LIMITS = ("signal", "acceleration", "approach")
+
     def timestep(self) -> float:
+        """The next dt; ``self.dt_limit`` = (limit, particle index) says what set it."""
         st = self.settings
-        vmax, a2max = _step_limits(self.vsig, self.acc)
+        vmax, a2max, iv, ia = _step_limits(self.vsig, self.acc)
         dt = st.cfl * self.h / vmax
+        self.dt_limit = ("signal", int(iv))
         amax = math.sqrt(a2max)
-        if amax > 0.0:
-            dt = min(dt, 0.25 * math.sqrt(self.h / amax))
+        if amax > 0.0 and 0.25 * math.sqrt(self.h / amax) < dt:
+            dt = 0.25 * math.sqrt(self.h / amax)
+            self.dt_limit = ("acceleration", int(ia))
         if st.approach_cfl > 0.0:
             va = approach_speed(self.P.v)
-            if va > 0.0:
-                dt = min(dt, st.approach_cfl * self.h / va)
+            if va > 0.0 and st.approach_cfl * self.h / va < dt:
+                dt = st.approach_cfl * self.h / va
+                self.dt_limit = ("approach", -1)
         return dt
 
     def step(self, dt: float | None = None) -> float:

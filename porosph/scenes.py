@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import checks
+from .diagnostics import e_diss_max
 from .kernels import SUPPORT
 from .material import RHO_S, bulk_modulus, check_filling_factor
 from .particles import PROJECTILE, TARGET, Particles
@@ -124,7 +125,7 @@ class CollisionScene:
     @property
     def e_init(self) -> float:
         """Centre-of-mass kinetic energy 1/2 m_t m_p v^2/(m_t + m_p) (paper eq. Ediss)."""
-        return 0.5 * self.m_t * self.m_p * self.v ** 2 / (self.m_t + self.m_p)
+        return float(e_diss_max(self.m_t, self.m_p, self.v))
 
 
 #: Highest collision speed accepted [m/s].  The paper's code is valid to about 30 m/s (its

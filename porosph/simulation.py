@@ -236,6 +236,11 @@ def check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, m
         checks.writable_file("snapshot_path", snapshot_path)
 
 
+#: the time series a record's ``history`` holds, one value per check
+HISTORY_KEYS = ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_bulk", "E_elastic", "E_plastic",
+                "E_av", "dt", "dt_limit", "dt_limit_phi", "dt_limit_regime", "phi_max",
+                "f_phi55")
+
 #: stop reasons that decide a run (an outcome); any other stop leaves it undecided
 DECIDING_STOPS = ("t_end", "fragmented", "decided")
 
@@ -264,7 +269,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     is removed when the run ends.  For runs longer than a session.  SIGINT or SIGTERM (Ctrl-C,
     ``kill``) stops such a run after its current step, writes the checkpoint and raises
     :class:`RunInterrupted`: a killed sweep loses no simulated time."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
     settings = settings or NumericalSettings()
     check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, max_wall_s,
@@ -286,8 +291,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     lin0, ang0 = dg.momentum(S0, axisym=axisym)
     pscale = scene.m_p * scene.v
     m_t = scene.m_t
-    history = {k: [] for k in ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_bulk",
-                               "E_elastic", "E_plastic", "E_av", "dt", "phi_max", "f_phi55")}
+    history = {k: [] for k in HISTORY_KEYS}
     decided = dict(t=None, m1=None, wall_s=None)
     quiet_since = None
     next_check = check_interval
@@ -314,8 +318,9 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                 raise ValueError(f"checkpoint {ckpt} is of {loop['name']} with other settings or "
                                  f"material, not of {rec['name']}")
             history, decided, quiet_since = loop["history"], loop["decided"], loop["quiet_since"]
-            # checkpoints written before E_bulk was recorded: unknown for their checks
-            history.setdefault("E_bulk", [None] * len(history["t"]))
+            # checkpoints written before a series was recorded: unknown for their checks
+            for key in HISTORY_KEYS:
+                history.setdefault(key, [None] * len(history["t"]))
             next_check, dts, updates = loop["next_check"], loop["dts"], loop["updates"]
             wall0 -= loop["elapsed"]
             # the calls so far (threads change the summation order: same physics, not the
@@ -360,6 +365,13 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
             history["E_plastic"].append(eb["plastic"])
             history["E_av"].append(eb["artificial_viscosity"])
             history["dt"].append(integ.dt)
+            # what set the last step: the limit, and the limiting particle's phi and regime
+            # (0 elastic, 1 on the compressive, 2 on the tensile yield surface)
+            kind, k = integ.dt_limit
+            history["dt_limit"].append(kind)
+            history["dt_limit_phi"].append(float(integ.P.rho[k] / integ.rho_s) if k >= 0
+                                           else None)
+            history["dt_limit_regime"].append(int(integ.regime[k]) if k >= 0 else None)
             # how close the material gets to the compaction limit phi2 = 0.58 (Sigma -> inf):
             # the largest filling factor and the mass fraction above 0.55 (Sigma > 9 kPa)
             phi = P.rho / integ.rho_s

@@ -81,6 +81,6 @@ def stress_run(phi: float, v: float, R_p: float, R_t: float = 0.10,
 def grid(phis=(0.13, 0.25, 0.35, 0.45, 0.57), speeds=(0.1, 3.0, 30.0),
          radii=(0.02, 0.06, 0.15), **kw) -> list[dict]:
     """stress_run over the product of filling factors, speeds and projectile radii."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
     cases = [(f, v, r) for f in phis for v in speeds for r in radii]
     return [stress_run(f, v, r, **kw) for f, v, r in tqdm(cases, desc="stability grid")]

@@ -36,29 +36,60 @@ def test_committed_chapters_are_executed():
 
 
 def test_book_numbers_match_the_committed_records():
-    """Every chapter's printed book-stamp equals what compare() computes now from the
-    committed records: the book never shows numbers the records do not support."""
-    import json
-
+    """Every chapter's book stamp equals what compare() computes now from the committed
+    records: the book never shows numbers the records do not support."""
     import nbformat
     from porosph import book
     from porosph import replication as rp
     stamps = 0
     for name in book.chapters():
         nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
-        for c in nb.cells:
-            for o in c.get("outputs", []):
-                for line in o.get("text", "").splitlines():
-                    if not line.startswith("book-stamp: "):
-                        continue
-                    shown = json.loads(line[len("book-stamp: "):])
-                    res = rp.compare(shown["tier"], physics_version=shown["physics_version"])
-                    keys = {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in shown["configs"]}
-                    conf = [c for c in res["configs"]
-                            if (c["phi"], c["R_t_cm"], c["R_p_cm"]) in keys]
-                    assert rp.book_summary(res, conf) == shown, name
-                    stamps += 1
+        for shown in book.stamps(nb, "book"):
+            res = rp.compare(shown["tier"], physics_version=shown["physics_version"])
+            keys = {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in shown["configs"]}
+            conf = [c for c in res["configs"] if (c["phi"], c["R_t_cm"], c["R_p_cm"]) in keys]
+            assert rp.book_summary(res, conf) == shown, name
+            stamps += 1
     assert stamps >= 1
+
+
+def test_verdict_page_matches_the_committed_records():
+    """The verdict chapter's table equals what porosph.verdict computes from the records."""
+    import nbformat
+    from porosph import book
+    from porosph import verdict as vd
+    nb = nbformat.read(book.BOOK / "chapters" / "verdict.ipynb", as_version=4)
+    shown = book.stamps(nb, "verdict")
+    assert shown, "the verdict page records no verdict stamp"
+    for s in shown:
+        ver = s["physics_version"]
+        assert vd.stamp_payload(vd.claims(ver), ver) == s
+
+
+def test_pages_hide_code_and_parameters():
+    import nbformat
+    from porosph import book
+    for name in book.chapters():
+        nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
+        for c in nb.cells:
+            if c.cell_type == "code":
+                tags = set(c.metadata.get("tags", []))
+                assert tags & {"hide-input", "remove-cell"}, (name, c.source[:60])
+
+
+def test_verdict_rules():
+    from porosph import replication as rp
+    from porosph import verdict as vd
+    paper = rp.Bracket(12.0, 12.5)
+    assert vd.threshold_verdict(rp.Bracket(11.0, 12.1), paper) == vd.REPRODUCED
+    assert vd.threshold_verdict(rp.Bracket(10.0, 11.0), paper) == vd.PARTLY  # 10.5 vs 12.25
+    assert vd.threshold_verdict(rp.Bracket(18.0, 20.0), paper) == vd.NOT
+    assert vd.threshold_verdict(rp.Bracket(12.0, None), paper) == vd.MISSING
+    assert vd.trend_verdict([1, 2, 3], [5, 6, 9]) == vd.REPRODUCED
+    assert vd.trend_verdict([1, 0.5, 3], [5, 6, 9]) == vd.PARTLY
+    assert vd.trend_verdict([3, 2, 1], [5, 6, 9]) == vd.NOT
+    assert (vd.share_verdict(8, 10), vd.share_verdict(1, 10), vd.share_verdict(0, 10)) == (
+        vd.REPRODUCED, vd.PARTLY, vd.NOT)
 
 
 @pytest.mark.skipif(not __import__("os").path.exists("/usr/bin/chromium"),

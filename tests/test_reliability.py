@@ -220,6 +220,9 @@ def test_time_step_bounded_by_the_approach_speed():
     # more than one smoothing length in a step at 30 m/s and phi = 0.15
     assert 30.0 * plain.timestep() > plain.h
     assert 30.0 * bounded.timestep() == pytest.approx(0.3 * bounded.h, rel=1e-12)
+    assert bounded.dt_limit == ("approach", -1)  # what set dt is recorded
+    kind, k = plain.dt_limit
+    assert kind == "signal" and plain.vsig[k] == plain.vsig.max()
 
 
 # --------------------------------------------------------------- package data ---

@@ -153,7 +153,7 @@ def test_ci_check_against_a_baseline(tmp_path, monkeypatch):
     # two of the paper's runs are needed for agreement; use small stand-ins by patching
     # the published table lookup to our SMALL scenarios (1 m/s grows, 30 m/s fragments)
     rows = [dict(scenario=SMALL[0], growth=True), dict(scenario=SMALL[1], growth=False)]
-    monkeypatch.setattr(rp, "published_runs", lambda path=None: rows)
+    monkeypatch.setattr(rp.comparison, "published_runs", lambda path=None: rows)
     rp.sweep(SMALL, "ci", root=tmp_path / "committed", workers=1, threads=1, progress=False)
     base = rp.make_baseline("ci", SMALL, root=tmp_path / "committed")
     assert base["agree"] == 2 and base["simulated"] == 2
@@ -184,11 +184,13 @@ def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
 def _fake_record(root, sc, growth, e_kin, m1_end, frag_at=None):
     """A full-length record whose history has a constant kinetic energy e_kin (x E_init)
     and, with frag_at (an index), the largest body falling below m_t from there on."""
+    from dataclasses import asdict
+
     from porosph import io
     t = [0.01 * k for k in range(1, 41)]
     m1 = [2.0] * 40 if frag_at is None else [2.0] * frag_at + [0.9] * (40 - frag_at)
     rec = dict(status="ok", growth=growth, early_stop=False, m1=m1_end, m_t=1.0, E_init=1.0,
-               wall_s=100.0, stop_reason="t_end", t_stop=0.4, scenario=rp.asdict(sc),
+               wall_s=100.0, stop_reason="t_end", t_stop=0.4, scenario=asdict(sc),
                history=dict(t=t, m1=m1, m1_tight=list(m1), E_kin_cm=[e_kin] * 40))
     io.write_json_atomic(rp.record_path(sc, "ci", root), rec)
 
@@ -302,7 +304,7 @@ def test_bisection_checkpoints_its_3d_runs_only(tmp_path, monkeypatch):
     def fake_run(sc, tier, root=None, threads=None, checkpoint=False, **kw):
         seen.append((tier, checkpoint))
         return dict(status="ok", growth=sc.v < 10.2)
-    monkeypatch.setattr(rp, "run_scenario", fake_run)
+    monkeypatch.setattr(rp.runs, "run_scenario", fake_run)
     for tier in ("x4", "a4"):
         res = rp.bisect_threshold((0.35, 0.10, 0.06), tier, tol=0.5, root=tmp_path,
                                   bracket=rp.Bracket(8.0, 12.0), checkpoint=True)
@@ -318,6 +320,6 @@ def test_sweep_default_threads_fit_numbas_pool(tmp_path, monkeypatch):
     seen = []
     monkeypatch.setattr(numba.config, "NUMBA_NUM_THREADS", 1)
     monkeypatch.setattr(rp.os, "cpu_count", lambda: 2)
-    monkeypatch.setattr(rp, "_run_job", lambda job: seen.append(job[3]))
+    monkeypatch.setattr(rp.runs, "_run_job", lambda job: seen.append(job[3]))
     rp.sweep(SMALL[:1], "ci", root=tmp_path, progress=False)
     assert seen == [1]

@@ -1,0 +1,36 @@
+"""Replication pipeline: the paper's table rows as scenarios, resolution tiers, resumable
+sweeps, thresholds by bisection, the comparison with the published tables and the CI check.
+
+Records live under ``data/results/<tier>/p<physics version>/<stem>.json`` (one per scenario,
+tier and physics version), written atomically: a sweep killed at any moment resumes with
+nothing lost or corrupted, and finished records are skipped.
+
+One module per job -- ``tiers``, ``published`` (the paper's tables), ``records`` (the only
+owner of data paths), ``runs`` (runs, sweeps, bisection), ``comparison``, ``ci``,
+``convergence``, ``stamps`` (book-page numbers) -- and every public name re-exported here.
+"""
+from __future__ import annotations
+
+import os  # noqa: F401  (tests patch os.cpu_count through rp.os)
+
+from ..physics import FROZEN as PHYSICS_VERSIONS  # noqa: F401
+from ..physics import PHYSICS_VERSION, check_version  # noqa: F401
+from . import ci, comparison, convergence, published, records, runs, stamps, tiers  # noqa: F401
+from .ci import (baseline_name, budgeted_subset, ci_check, decision_of,  # noqa: F401
+                 expected_wall, make_baseline, read_baseline, validate_early_stop)
+from .comparison import (compare, format_comparison, format_side_by_side,  # noqa: F401
+                         geometry_agreement, outcome_agreement, power_law_fit,
+                         version_summary)
+from .convergence import extrapolate_threshold  # noqa: F401
+from .published import (PUBLISHED, Bracket, Scenario, bracket_of,  # noqa: F401
+                        bracketing_scenarios, distinct_scenarios, published_brackets,
+                        published_runs, select)
+from .records import (BASELINES, RESULTS, ROOT, SNAPSHOTS, UNFINISHED,  # noqa: F401
+                      data_root, lattice_bracket, lattice_records, load_records,
+                      near_threshold, record_dir, record_lock, record_path, record_problem,
+                      record_row, snapshot_path)
+from .runs import (bisect_threshold, keep_unfinished, run_scenario, scene_of,  # noqa: F401
+                   snapshot_run, sweep)
+from .stamps import book_stamp, book_summary  # noqa: F401
+from .tiers import (GEOMETRIES, PAPER_SPACING_MM, TIER_ALIASES, TIERS, tier_for,  # noqa: F401
+                    tier_geometry, tier_name, tier_spacing)

@@ -1,0 +1,164 @@
+"""Result records: where they live (the only owner of data paths), reading them safely, and the
+queries on one tier's records."""
+from __future__ import annotations
+
+from pathlib import Path
+import os
+
+from .. import checks
+from .. import io
+from ..physics import PHYSICS_VERSION
+from .tiers import tier_name, tier_spacing
+from .published import Bracket, Scenario, bracket_of
+
+
+def data_root() -> Path:
+    """Where records, baselines and studies live: $POROSPH_DATA if set, else the checkout's
+    ``data/`` when the package runs from one, else ``./data``."""
+    env = os.environ.get("POROSPH_DATA")
+    if env:
+        return Path(env)
+    checkout = Path(__file__).resolve().parents[2]
+    if (checkout / "pyproject.toml").exists() and (checkout / "data").is_dir():
+        return checkout / "data"
+    return Path.cwd() / "data"
+
+
+ROOT = data_root().parent
+
+
+RESULTS = data_root() / "results"
+
+
+UNFINISHED = data_root() / "study" / "unfinished"
+
+
+# ------------------------------------------------------------------------ CI check ---
+BASELINES = data_root() / "baselines"
+
+
+# ------------------------------------------------------------------------ snapshots ---
+SNAPSHOTS = data_root() / "snapshots"
+
+
+# ------------------------------------------------------------------------- records ---
+def record_dir(tier: str, root: Path | str | None = None,
+               physics_version: int | None = None) -> Path:
+    """Records of a tier for one physics version (default: the code's) under ``root``
+    (default data/results)."""
+    version = physics_version or PHYSICS_VERSION
+    return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{version}"
+
+
+def record_path(sc: Scenario, tier: str, root: Path | None = None,
+                physics_version: int | None = None) -> Path:
+    return record_dir(tier, root, physics_version) / (sc.stem(tier_spacing(tier)) + ".json")
+
+
+def record_problem(rec) -> str | None:
+    """Why a parsed record cannot be used as a result (None: it can).  A record is an
+    object with a valid ``scenario``; status 'ok' also needs the outcome fields."""
+    if not isinstance(rec, dict):
+        return f"a JSON {type(rec).__name__}, not an object"
+    s = rec.get("scenario")
+    if not isinstance(s, dict):
+        return "no 'scenario' object"
+    try:
+        sc = Scenario(**s)
+        for k in ("phi", "R_t", "R_p", "v"):
+            checks.positive(f"scenario.{k}", getattr(sc, k))
+    except (TypeError, ValueError) as e:
+        return f"invalid scenario ({e})"
+    status = rec.get("status")
+    if not isinstance(status, str):
+        return "no 'status'"
+    if status == "ok":
+        if not isinstance(rec.get("growth"), bool):
+            return "status 'ok' without a growth outcome (true/false)"
+        for k in ("m1", "m_t"):
+            if isinstance(rec.get(k), bool) or not isinstance(rec.get(k), (int, float)):
+                return f"status 'ok' without a number '{k}'"
+    return None
+
+
+def record_lock(path: Path) -> Path:
+    """The lock a run holds on its record while it simulates and writes it."""
+    return path.with_name(f".{path.stem}.lock")
+
+
+def load_records(tier: str, root: Path | None = None,
+                 physics_version: int | None = None, damaged: list | None = None) -> dict:
+    """Finished records of a tier by Scenario (failed runs included, flagged); an older
+    ``physics_version`` reads the records kept from before a physics change.
+
+    Hidden files (temporaries, locks) are never read.  A record that cannot be read or
+    used (truncated, not an object, no scenario, 'ok' without an outcome) is never taken
+    for a result: it is left out with a warning naming it, and appended to ``damaged``
+    as (path, reason) when a list is given (a sweep then runs that scenario again)."""
+    import warnings
+    out = {}
+    d = record_dir(tier, root, physics_version)
+    if not d.exists():
+        return out
+    for p in sorted(d.glob("*.json")):
+        if p.name.startswith("."):
+            continue
+        try:
+            rec = io.read_json_object(p, "record")
+            why = record_problem(rec)
+        except io.DamagedFile as e:
+            why = str(e)
+        if why is not None:
+            msg = why if why.startswith("record ") else f"record {p} is damaged: {why}"
+            warnings.warn(msg + "; ignored", RuntimeWarning, stacklevel=2)
+            if damaged is not None:
+                damaged.append((p, why))
+            continue
+        out[Scenario(**rec["scenario"])] = rec
+    return out
+
+
+def lattice_records(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
+                    jitter: float = 0.0) -> dict:
+    """The finished records of a configuration on one (unrotated) lattice."""
+    return {s: r for s, r in recs.items()
+            if s.config == config and r.get("status") == "ok"
+            and s.lattice == lattice and s.anchor == anchor and s.jitter == jitter
+            and not s.rotate_target and not s.rotate_projectile}
+
+
+def lattice_bracket(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
+                    jitter: float = 0.0) -> Bracket:
+    """Our bracket of a configuration from the records of one (unrotated) lattice."""
+    return bracket_of([(s.v, bool(r["growth"])) for s, r in
+                       lattice_records(recs, config, lattice, anchor, jitter).items()])
+
+
+def near_threshold(recs: dict, config) -> dict:
+    """Our runs of a configuration closest to its threshold: the fastest growth run and the
+    slowest fragmentation run (the paper's lattice: cubic, corner-anchored, unrotated, no
+    jitter; None where a side is missing)."""
+    runs = sorted(((s.v, r) for s, r in lattice_records(recs, tuple(config)).items()),
+                  key=lambda t: t[0])
+    grow = [r for v, r in runs if r["growth"]]
+    frag = [r for v, r in runs if not r["growth"]]
+    return dict(growth=grow[-1] if grow else None, fragmentation=frag[0] if frag else None)
+
+
+def record_row(rec: dict) -> dict:
+    """The quantities a figure reads from one result record (flat dict)."""
+    sc = rec["scenario"]
+    from ..diagnostics import e_diss_max
+    return dict(name=rec["name"], phi=sc["phi"], R_t_cm=sc["R_t"] * 100,
+                R_p_cm=sc["R_p"] * 100, v=sc["v"], growth=bool(rec["growth"]),
+                neutral=bool(rec.get("neutral")), m1_over_mt=rec["m1"] / rec["m_t"],
+                E_diss=rec["E_diss"], E_init=rec["E_init"],
+                E_diss_percent=100.0 * rec["E_diss"] / float(e_diss_max(rec["m_t"],
+                                                                       rec["m_p"], sc["v"])),
+                phi_largest=rec["phi_largest"], wall_s=rec["wall_s"],
+                t_stop=rec["t_stop"], stop_reason=rec["stop_reason"])
+
+
+def snapshot_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
+    return (root or SNAPSHOTS) / tier_name(tier) / f"p{PHYSICS_VERSION}" / (
+        sc.stem(tier_spacing(tier)) + ".h5")

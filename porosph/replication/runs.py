@@ -1,0 +1,322 @@
+"""Running scenarios: one run with its record, resumable sweeps (process pool or dask),
+bisection of a threshold, unfinished records and snapshot runs."""
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+import json
+import os
+import time
+import traceback
+
+import numpy as np
+
+from .. import checks
+from .. import io
+from ..physics import PHYSICS_VERSION, FROZEN as PHYSICS_VERSIONS, check_version
+from .tiers import tier_geometry, tier_name, tier_spacing
+from .published import Bracket, Scenario, published_brackets
+from .records import (UNFINISHED, load_records, record_dir, record_lock, record_path,
+                      record_problem, snapshot_path)
+
+
+def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
+    """The collision scene of a scenario at a tier's lattice spacing."""
+    from ..scenes import collision
+    return collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier), lattice=sc.lattice,
+                     anchor=sc.anchor, rotate_target=sc.rotate_target,
+                     rotate_projectile=sc.rotate_projectile, h_factor=h_factor,
+                     jitter=sc.jitter, geometry=tier_geometry(tier))
+
+
+def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
+                 max_wall_s: float | None = None, t_end: float = 1.0,
+                 early_stop: bool = True, settings: dict | None = None,
+                 material: dict | None = None, checkpoint: bool = False,
+                 stop_after_steps: int | None = None,
+                 physics_version: int | None = None) -> dict:
+    """Simulate one scenario at a tier and write its record atomically (also on failure).
+
+    ``physics_version`` (default PHYSICS_VERSION): the frozen setting and material model it
+    runs with (porosph.physics) and the records directory p<version> it writes to.
+
+    ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
+    not committed) and, with ``max_wall_s`` or ``stop_after_steps`` (of this call), pause
+    there instead of failing: no record is written for a paused run (status 'paused');
+    calling again continues it.
+
+    ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
+    every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
+    ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
+    runs their own ``root``, e.g. data/study/<name>, never the tier records).
+    ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
+    from ..integrator import set_threads
+    from ..physics import axisym_available
+    from ..simulation import check_stop_after_steps
+
+    # refused before the try below: a failed record would land among the tier records
+    check_stop_after_steps(stop_after_steps, checkpoint)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    if tier_geometry(tier) == "axisym" and not axisym_available(version):
+        raise ValueError(f"physics_version={version} is not available in the axisymmetric "
+                         f"tier {tier_name(tier)} (gradient correction): valid there are "
+                         f"{[v for v in PHYSICS_VERSIONS if axisym_available(v)]}")
+    if threads:
+        set_threads(threads)
+    path = record_path(sc, tier, root, version)
+    try:
+        with io.exclusive(record_lock(path), f"record {path}"):
+            return _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings,
+                                   material, checkpoint, stop_after_steps, version)
+    except io.Busy as e:  # another sweep or bisection is running this scenario
+        return dict(status="busy", error=str(e), scenario=asdict(sc))
+
+
+def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, material,
+                    checkpoint, stop_after_steps, version) -> dict:
+    from ..physics import frozen_material, frozen_settings
+    from ..simulation import DECIDING_STOPS, run_collision
+    if path.exists():  # finished while this caller waited for the lock
+        try:
+            rec = io.read_json_object(path, "record")
+            if record_problem(rec) is None:
+                return rec
+        except io.DamagedFile:
+            pass  # damaged: run it again and replace it
+    t0 = time.perf_counter()
+    try:
+        ns = frozen_settings(version, **(settings or {}))
+        scene = scene_of(sc, tier, ns.h_factor)
+        from ..material import MaterialVariant
+        ck = path.with_suffix(".ckpt.npz") if checkpoint else None
+        rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
+                            early_stop=early_stop,
+                            material=frozen_material(version, **(material or {})),
+                            checkpoint_path=ck, stop_after_steps=stop_after_steps)
+        rec["status"] = "ok" if rec["stop_reason"] in DECIDING_STOPS else rec["stop_reason"]
+        if rec["status"] == "paused":
+            return rec
+    except Exception as e:  # recorded, and the sweep goes on
+        rec = dict(status="failed", error=f"{type(e).__name__}: {e}",
+                   traceback=traceback.format_exc(), wall_s=time.perf_counter() - t0,
+                   provenance=io.provenance())
+    rec.update(scenario=asdict(sc), tier=tier_name(tier), physics_version=version)
+    io.write_json_atomic(path, rec)
+    return rec
+
+
+def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
+                    out_root: Path | None = None) -> dict:
+    """Keep what a paused or stopped checkpointed run showed, as a committable record.
+
+    A checkpoint (``<record>.ckpt.npz``, tens of MB at x1) dies with its machine; this writes
+    its history, calls and settings under ``out_root`` (default data/study/unfinished) with
+    status 'unfinished' and no outcome -- never into the tier records, which hold only
+    decided runs.  Also kept: the projectile's closing speed on the target along the axis
+    (positive: approaching), which says which way an undecided contact was heading."""
+    from ..diagnostics import e_diss_max
+    from ..particles import PROJECTILE, TARGET
+    ck = record_path(sc, tier, root).with_suffix(".ckpt.npz")
+    if not ck.exists():
+        raise FileNotFoundError(f"no checkpoint of {sc.name} at tier {tier}: {ck}")
+    with np.load(ck) as z:
+        loop = json.loads(str(z["loop"]))
+        t, steps, _, builds = (float(c) for c in z["clock"])
+        v, m, body = z["P_v"], z["P_m"], z["P_body"]
+    m_t, m_p = float(m[body == TARGET].sum()), float(m[body == PROJECTILE].sum())
+
+    def axial_velocity(b):
+        return float((m[body == b] * v[body == b, 2]).sum() / m[body == b].sum())
+    # the projectile starts below the target moving in +z (scenes.collision)
+    closing = axial_velocity(PROJECTILE) - axial_velocity(TARGET)
+    rec = dict(name=loop["name"], status="unfinished", tier=tier_name(tier),
+               spacing_mm=tier_spacing(tier) * 1000.0,
+               note="checkpointed run stopped before the decision rule or fragmentation "
+                    "decided it; its checkpoint is not committed",
+               t_stop=t, steps=int(steps), neighbour_builds=int(builds), calls=loop["calls"],
+               settings=loop["settings"], material=loop["material"], history=loop["history"],
+               quiet_since=loop["quiet_since"], decided=loop["decided"],
+               provenance=loop["calls"][-1] if loop["calls"] else io.provenance(),
+               m_t=m_t, m_p=m_p, E_init=float(e_diss_max(m_t, m_p, sc.v)),
+               scenario=asdict(sc), physics_version=PHYSICS_VERSION,
+               closing_speed_ms=closing,
+               closing_speed_note="projectile centre of mass towards the target centre of "
+                                  "mass, along the collision axis, at t_stop (positive: "
+                                  "approaching)")
+    io.write_json_atomic(record_path(sc, tier, out_root or UNFINISHED), rec)
+    return rec
+
+
+def _run_job(args):
+    sc, tier, root, threads, max_wall_s, early_stop, settings, material, version = args
+    rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
+                       settings=settings, material=material, physics_version=version)
+    return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
+
+
+def _end_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
+    """Worker initializer: exit as soon as the sweep that started this worker is gone
+    (SIGKILL or SIGTERM to the parent leaves no orphan running or writing records)."""
+    import threading
+
+    def watch():
+        while True:
+            time.sleep(poll_s)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+    threading.Thread(target=watch, daemon=True, name="porosph-parent-watch").start()
+
+
+def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
+          threads: int | None = None, scheduler: str | None = None,
+          max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
+          early_stop: bool = True, settings: dict | None = None,
+          material: dict | None = None, physics_version: int | None = None):
+    """Run every scenario without a finished record at ``tier``; returns the records.
+
+    Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
+    threads each (default: 1 per worker when several scenarios are pending, else all
+    cores, at most NUMBA_NUM_THREADS).  ``scheduler``: address of a dask.distributed
+    scheduler to run the same jobs on a cluster ("local" starts a LocalCluster).
+    ``settings``, ``material``, ``physics_version``: see run_scenario."""
+    from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
+
+    tier = tier_name(tier)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    import numba
+    ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
+    if threads is not None:
+        checks.whole("threads", threads, 1, numba.config.NUMBA_NUM_THREADS)
+    if workers is not None:
+        checks.whole("workers", workers, 1, 256)
+    if max_wall_s is not None:
+        checks.positive("max_wall_s", max_wall_s, "seconds per run")
+    if root is not None:
+        checks.writable_dir("root", root)
+    d = record_dir(tier, root, version)  # temporaries of a killed sweep, no writer alive:
+    io.remove_stale_temps(d, lock_for=lambda name: record_lock(d / name))
+    done = load_records(tier, root, version)  # damaged records are left out: run again
+    todo = [s for s in dict.fromkeys(scenarios)
+            if s not in done or (rerun_failed and done[s].get("status") != "ok")]
+    # the default never asks for more threads than numba's pool (NUMBA_NUM_THREADS) holds
+    if threads is None:
+        threads = 1 if len(todo) > 1 else ncores
+    if workers is None:
+        workers = max(1, ncores // threads)
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material, version)
+            for s in todo]
+    bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
+    try:
+        if jobs and scheduler:
+            from dask.distributed import Client, LocalCluster, as_completed
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                   processes=True) if scheduler == "local" else None
+            with Client(cluster or scheduler) as client:
+                for fut in as_completed(client.map(_run_job, jobs, pure=False)):
+                    fut.result()
+                    bar.update()
+            if cluster:
+                cluster.close()
+        elif jobs and workers == 1:
+            for j in jobs:
+                _run_job(j)
+                bar.update()
+        elif jobs:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed as done_iter
+            ctx = mp.get_context("spawn")  # numba/OpenMP state is not fork-safe
+            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_end_with_parent,
+                                     initargs=(os.getpid(),)) as ex:
+                for fut in done_iter([ex.submit(_run_job, j) for j in jobs]):
+                    fut.result()
+                    bar.update()
+    finally:
+        bar.close()
+    recs = load_records(tier, root, version)
+    return {s: recs[s] for s in dict.fromkeys(scenarios) if s in recs}
+
+
+def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
+                     bracket: Bracket | None = None, max_runs: int = 12,
+                     threads: int | None = None, progress: bool = False,
+                     v_max: float = 30.0, settings: dict | None = None,
+                     checkpoint: bool = False, physics_version: int | None = None,
+                     **lattice) -> dict:
+    """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
+    (default: the published one; one-sided brackets are widened by factors of 1.5, never
+    beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
+    about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max).
+    ``lattice``: Scenario fields of the lattice study (lattice, anchor, rotate_*, jitter);
+    ``settings``: a numerical-setting study (NumericalSettings fields; give its own root).
+    ``checkpoint`` (3-D tiers; ignored by the ghost solvers): each run keeps its state beside
+    its record, so a bisection killed mid-run (SIGTERM, a session's end) continues that run
+    where it stopped when called again, instead of starting it over."""
+    from ..scenes import validate_bodies
+    phi, R_t, R_p = config
+    validate_bodies(R_t, R_p, phi)
+    tier_name(tier)
+    checks.positive("tol", tol, "m/s")
+    checks.whole("max_runs", max_runs, 1)
+    from ..scenes import V_MAX
+    checks.number("v_max", v_max, 0.0, V_MAX, lo_open=True, unit="m/s")
+    for name, v in (("bracket.v_grow", bracket and bracket.v_grow),
+                    ("bracket.v_frag", bracket and bracket.v_frag)):
+        if v is not None:
+            checks.number(name, v, 0.0, V_MAX, lo_open=True, unit="m/s")
+    if root is not None:
+        checks.writable_dir("root", root)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    checkpoint = checkpoint and tier_geometry(tier) == "3d"
+    b = bracket or published_brackets().get(config) or Bracket(None, None)
+    lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
+    hi = b.v_frag if b.v_frag is not None else min(lo * 1.5, max(v_max, lo))
+    runs = []
+
+    def outcome(v):
+        sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
+        rec = load_records(tier, root, version).get(sc) or run_scenario(
+            sc, tier, root, threads, settings=settings, checkpoint=checkpoint,
+            physics_version=version)
+        if rec.get("status") != "ok":
+            raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
+        runs.append((sc.v, bool(rec["growth"])))
+        return bool(rec["growth"])
+
+    while not outcome(lo) and len(runs) < max_runs:
+        hi, lo = lo, lo / 1.5
+    while outcome(hi) and len(runs) < max_runs:
+        if hi >= v_max:
+            return dict(config=config, v_th=None, err=None, v_grow=hi, v_frag=None,
+                        runs=runs, converged=False)
+        lo, hi = hi, min(hi * 1.5, v_max)
+    while hi - lo > 2 * tol + 1e-9 and len(runs) < max_runs:
+        mid = round(0.5 * (lo + hi), 4)
+        if outcome(mid):
+            lo = mid
+        else:
+            hi = mid
+    ours = Bracket(lo, hi)
+    return dict(config=config, v_th=ours.v_th, err=ours.err, v_grow=lo, v_frag=hi, runs=runs,
+                converged=hi - lo <= 2 * tol + 1e-9)
+
+
+def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
+                 simulate: bool = True) -> Path | None:
+    """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
+    renders; reuses an existing file, or returns None when it is missing and ``simulate``
+    is False."""
+    from ..simulation import run_collision
+    path = snapshot_path(sc, tier, root)
+    if path.exists():
+        return path
+    if not simulate:
+        return None
+    tmp = path.with_name(path.stem + ".partial.h5")
+    rec = run_collision(scene_of(sc, tier), t_end=t_end, stop_on_fragmentation=False,
+                        snapshot_path=tmp, progress=False)
+    io.write_json_atomic(path.with_suffix(".json"),
+                         {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
+    os.replace(tmp, path)
+    tmp.with_suffix(".xdmf").unlink(missing_ok=True)
+    io.reindex_snapshot(path)
+    return path

@@ -1,0 +1,50 @@
+"""Resolution tiers: lattice spacings as multiples of the paper's 2.6 mm, in 3-D, the
+axisymmetric fast mode and quarter symmetry."""
+from __future__ import annotations
+
+
+
+
+PAPER_SPACING_MM = 2.6
+
+
+#: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm:
+#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.axisym; rings in (r, z)),
+#: q<k> the quarter-symmetry 3-D runs of the axis-centred lattice (porosph.symmetry).
+TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
+         "a4": 4.0, "a3": 3.0, "a2": 2.0, "a1.5": 1.5, "a1": 1.0, "a0.5": 0.5,
+         "q4": 4.0, "q3": 3.0, "q2": 2.0, "q1.5": 1.5, "q1": 1.0}
+
+
+TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1", "axisym": "a1"}
+
+
+GEOMETRIES = {"3d": "x", "axisym": "a", "quarter": "q"}
+
+
+def tier_name(tier: str) -> str:
+    t = TIER_ALIASES.get(tier, tier)
+    if t not in TIERS:
+        raise ValueError(f"tier={tier!r} is unknown; valid: {sorted(TIERS)} or aliases "
+                         f"{sorted(TIER_ALIASES)}")
+    return t
+
+
+def tier_geometry(tier: str) -> str:
+    """'3d', 'axisym' (tiers a<k>) or 'quarter' (tiers q<k>)."""
+    return {v: k for k, v in GEOMETRIES.items()}[tier_name(tier)[0]]
+
+
+def tier_for(tier: str, geometry: str | None = None) -> str:
+    """The tier of the same spacing in another geometry ('x4', 'axisym' -> 'a4')."""
+    t = tier_name(tier)
+    if geometry is None:
+        return t
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry={geometry!r} is unknown; valid: {sorted(GEOMETRIES)}")
+    return tier_name(GEOMETRIES[geometry] + t[1:])
+
+
+def tier_spacing(tier: str) -> float:
+    """Lattice spacing [m] of a tier."""
+    return TIERS[tier_name(tier)] * PAPER_SPACING_MM / 1000.0

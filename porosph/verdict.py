@@ -1,0 +1,215 @@
+"""Does the paper replicate?  One row per claim of Meru et al. (2013): the paper's value,
+ours at the best-resolved tier that has it, and a verdict by a stated rule.
+
+Rules (fixed here, not per claim after the fact):
+
+* a **threshold** is *reproduced* when our bracket [v_grow, v_frag] overlaps the paper's,
+  *partly* when the midpoints differ by at most 20 % of the paper's, else *not*;
+* a **trend** (v_th against one parameter over the paper's configurations) is *reproduced*
+  when our thresholds order the configurations as the paper's do (same sign of every
+  step), *partly* when only the overall direction (first to last) agrees, else *not*;
+* a **power law** v_th = eta R_p^sigma is *reproduced* when |sigma - sigma_paper| is
+  within twice the combined uncertainty, *partly* when sigma has the paper's sign;
+* a **set of outcomes** (rows, or records of a kind) is *reproduced* at >= 80 % agreement,
+  *partly* when at least one agrees, else *not*.
+
+Thresholds come from the corner-anchored cubic lattice (the paper's); the best tier is the
+finest 3-D tier at which every configuration of the claim is bracketed on both sides.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import replication as rp
+
+#: 3-D tiers from the finest (the paper's spacing) to the coarsest
+BEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4")
+REPRODUCED, PARTLY, NOT, MISSING = "reproduced", "partly", "not reproduced", "no data"
+#: the records bound some thresholds from one side only: the trend cannot be judged
+UNDETERMINED = "undetermined (one-sided)"
+
+
+def _brackets(configs, tier, version):
+    recs = rp.load_records(tier, physics_version=version)
+    return [rp.lattice_bracket(recs, c) for c in configs]
+
+
+def best_common_tier(configs, version=None, tiers=BEST_FIRST):
+    """The finest tier at which every configuration has a two-sided bracket, with the
+    brackets; (None, None) when no tier has them all."""
+    for t in tiers:
+        b = _brackets(configs, t, version)
+        if all(x.kind == "bracket" for x in b):
+            return t, b
+    return None, None
+
+
+def _spacing(tier):
+    return f"{tier} ({rp.TIERS[tier] * rp.PAPER_SPACING_MM:.1f} mm)"
+
+
+def threshold_verdict(ours: rp.Bracket, paper: rp.Bracket) -> str:
+    if ours is None or ours.kind != "bracket":
+        return MISSING
+    if ours.v_grow <= paper.v_frag and paper.v_grow <= ours.v_frag:
+        return REPRODUCED
+    return PARTLY if abs(ours.v_th - paper.v_th) <= 0.2 * paper.v_th else NOT
+
+
+def trend_verdict(ours, paper) -> str:
+    d_o, d_p = np.sign(np.diff(ours)), np.sign(np.diff(paper))
+    if np.array_equal(d_o, d_p):
+        return REPRODUCED
+    return PARTLY if np.sign(ours[-1] - ours[0]) == np.sign(paper[-1] - paper[0]) else NOT
+
+
+def share_verdict(agree: int, total: int) -> str:
+    if total == 0:
+        return MISSING
+    return REPRODUCED if agree >= 0.8 * total else (PARTLY if agree >= 1 else NOT)
+
+
+def _fmt(b: rp.Bracket) -> str:
+    return b.describe() if b is not None and b.kind != "none" else "-"
+
+
+def _trend(claim, configs, label_of, version):
+    pub = rp.published_brackets()
+    paper = [pub[c] for c in configs]
+    tier, ours = best_common_tier(configs, version)
+    row = dict(claim=claim, paper=", ".join(f"{label_of(c)}: {b.v_th:g}"
+                                              for c, b in zip(configs, paper)))
+    if tier is None:  # the finest tier with a run of every configuration, as it stands
+        for t in BEST_FIRST:
+            b = _brackets(configs, t, version)
+            if all(x.kind != "none" for x in b):
+                return dict(row, ours=", ".join(f"{label_of(c)}: {_fmt(x)}"
+                                                for c, x in zip(configs, b)),
+                            tier=_spacing(t), verdict=UNDETERMINED)
+        return dict(row, ours="-", tier="-", verdict=MISSING)
+    return dict(row, ours=", ".join(f"{label_of(c)}: {b.v_th:g}" for c, b in zip(configs, ours)),
+                tier=_spacing(tier),
+                verdict=trend_verdict([b.v_th for b in ours], [b.v_th for b in paper]))
+
+
+def _fits(version):
+    """The fit-table claim per filling factor, at the finest tier with >= 3 thresholds."""
+    rows = []
+    for t in BEST_FIRST:  # finest first
+        res = rp.compare(t, physics_version=version)
+        for f in res["fits"]:
+            if f["sigma_r"] is None or any(r["phi"] == f["phi"] for r in rows):
+                continue
+            paper = dict(phi=f["phi"], sigma=f["pub_sigma_r"])
+            rows.append(dict(phi=f["phi"], tier=t, sigma=f["sigma_r"], err=f["sigma_r_err"],
+                             n=f["n"], paper=paper["sigma"]))
+    return {r["phi"]: r for r in rows}
+
+
+#: the fit table's uncertainties of sigma_r (paper Table fits)
+PAPER_SIGMA_R_ERR = {0.15: 0.1, 0.25: 0.08, 0.35: 0.06}
+
+
+def claims(version: int | None = None) -> list[dict]:
+    """The verdict table: one dict per claim (claim, paper, ours, tier, verdict)."""
+    version = version or rp.PHYSICS_VERSION
+    pub = rp.published_brackets()
+    out = []
+    # 1. the reference case
+    ref = (0.35, 0.10, 0.06)
+    t, b = best_common_tier([ref], version)
+    out.append(dict(claim="reference case 10cm-6cm-35 %: v_th", paper=_fmt(pub[ref]),
+                    ours=_fmt(b[0]) if b else "-", tier=_spacing(t) if t else "-",
+                    verdict=threshold_verdict(b[0] if b else None, pub[ref])))
+    # 2. projectile size: the power law per filling factor
+    fits = _fits(version)
+    for phi in (0.15, 0.25, 0.35):
+        f = fits.get(phi)
+        paper_sigma = {0.15: -0.7, 0.25: -0.65, 0.35: -0.82}[phi]
+        row = dict(claim=f"v_th falls with R_p (phi = {phi:.0%}): sigma_r",
+                   paper=f"{paper_sigma:g} +- {PAPER_SIGMA_R_ERR[phi]:g}")
+        if f is None:
+            out.append(dict(row, ours="-", tier="-", verdict=MISSING))
+            continue
+        tol = 2 * np.hypot(PAPER_SIGMA_R_ERR[phi], f["err"])
+        v = REPRODUCED if abs(f["sigma"] - paper_sigma) <= tol else (
+            PARTLY if f["sigma"] < 0 else NOT)
+        out.append(dict(row, ours=f"{f['sigma']:.2f} +- {f['err']:.2f} ({f['n']} thresholds)",
+                        tier=_spacing(f["tier"]), verdict=v))
+    # 3-5. trends
+    out.append(_trend("v_th rises with R_t (R_p = 6 cm, 35 %)",
+                      [(0.35, 0.06, 0.06), (0.35, 0.08, 0.06), (0.35, 0.10, 0.06)],
+                      lambda c: f"R_t {c[1] * 100:g}", version))
+    out.append(_trend("constant mass ratio: v_th falls with size (35 %)",
+                      [(0.35, 0.05, 0.03), (0.35, 0.083, 0.05), (0.35, 0.10, 0.06),
+                       (0.35, 0.15, 0.09)], lambda c: f"{c[1] * 100:g}/{c[2] * 100:g}",
+                      version))
+    out.append(_trend("v_th rises with phi up to 35 % (10cm-6cm)",
+                      [(phi, 0.10, 0.06) for phi in (0.15, 0.2, 0.25, 0.3, 0.35)],
+                      lambda c: f"{c[0]:.0%}", version))
+    # 6. the drop: rows at phi >= 39 % that fragment or bounce in the paper
+    drop = [r for r in rp.published_runs() if r["scenario"].phi >= 0.39 and not r["growth"]]
+    scen = list(dict.fromkeys(r["scenario"] for r in drop))
+    for t in BEST_FIRST:
+        recs = rp.load_records(t, physics_version=version)
+        have = [s for s in scen if s in recs and recs[s].get("status") == "ok"]
+        if len(have) == len(scen):
+            agree = sum(not recs[s]["growth"] for s in have)
+            out.append(dict(claim="growth lost at phi >= 39 % (the drop at ~37 %)",
+                            paper=f"{len(scen)} runs at 39-55 %, 1-11.5 m/s: no growth",
+                            ours=f"{agree}/{len(scen)} no growth", tier=_spacing(t),
+                            verdict=share_verdict(agree, len(scen))))
+            break
+    else:
+        out.append(dict(claim="growth lost at phi >= 39 % (the drop at ~37 %)",
+                        paper=f"{len(scen)} runs: no growth", ours="-", tier="-",
+                        verdict=MISSING))
+    # 7. compaction of the largest body after growth
+    table = {r["scenario"] for r in rp.published_runs()}
+    for t in BEST_FIRST:
+        recs = {s: r for s, r in rp.load_records(t, physics_version=version).items()
+                if s in table and r.get("status") == "ok" and r["growth"]
+                and r.get("phi_largest") is not None}
+        if len(recs) >= 10:
+            comp = sum(r["phi_largest"] > s.phi for s, r in recs.items())
+            out.append(dict(claim="the largest body is compacted (mean phi above the start)",
+                            paper="on average compressed (Sect. 6)",
+                            ours=f"{comp}/{len(recs)} growth runs", tier=_spacing(t),
+                            verdict=share_verdict(comp, len(recs))))
+            break
+    # 8. lattice independence (appendix)
+    import csv
+    with open(rp.PUBLISHED / "appendix.csv") as f:
+        app = list(csv.DictReader(f))
+    for t in BEST_FIRST:
+        recs = rp.load_records(t, physics_version=version)
+        got = []
+        for a in app:
+            s = rp.Scenario(float(a["phi"]), float(a["R_t_cm"]) / 100, float(a["R_p_cm"]) / 100,
+                            float(a["v_ms"]), lattice=a["lattice"],
+                            rotate_target=float(a["rotate_target_deg"]),
+                            rotate_projectile=float(a["rotate_projectile_deg"]))
+            r = recs.get(s)
+            if r is not None and r.get("status") == "ok":
+                got.append(bool(r["growth"]) == (a["growth"] == "Yes"))
+        if len(got) == len(app):
+            out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
+                            paper=f"{len(app)} runs (hcp; rotated 0/20 and 10/20 deg)",
+                            ours=f"{sum(got)}/{len(app)} outcomes agree", tier=_spacing(t),
+                            verdict=share_verdict(sum(got), len(app))))
+            break
+    else:
+        out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
+                        paper=f"{len(app)} runs", ours="-", tier="-", verdict=MISSING))
+    return out
+
+
+def stamp_payload(rows: list[dict], version: int | None = None) -> dict:
+    """What the verdict page records of its table (re-checked by the tests)."""
+    return dict(physics_version=version or rp.PHYSICS_VERSION, rows=rows)
+
+
+def stamp(rows: list[dict], version: int | None = None) -> None:
+    """Record the page's verdict table in the executed notebook (book.emit_stamp)."""
+    from .book import emit_stamp
+    emit_stamp("verdict", stamp_payload(rows, version))
