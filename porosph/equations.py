@@ -150,17 +150,31 @@ def invert_moments(m0, m1, m2, m3, m4, m5):
 
 
 @nb.njit(cache=True, inline="always")
-def _moment_terms(D, i, j, dx, dy, dz, r2, hinv, inv_h5, h, tiny2, kind):
-    # -f d (x) d of a pair (g = f d): its contribution to M_i and M_j before 1/rho
+def _moment_terms(D, i, j, h, hinv, inv_h5, tiny2, kind):
+    """-f d (x) d of a pair (g = f d, d = x_i - x_j): its contribution to M_i and M_j
+    before 1/rho; ``inside`` False when the pair is beyond the kernel support."""
+    dx = D[i, 0] - D[j, 0]
+    dy = D[i, 1] - D[j, 1]
+    dz = D[i, 2] - D[j, 2]
+    r2 = dx * dx + dy * dy + dz * dz
+    if r2 >= 4.0 * h * h:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     rinv = 1.0 / math.sqrt(max(r2, tiny2))
     f = -grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
-    return f * dx * dx, f * dy * dy, f * dz * dz, f * dx * dy, f * dx * dz, f * dy * dz
+    return True, f * dx * dx, f * dy * dy, f * dz * dz, f * dx * dy, f * dx * dz, f * dy * dz
+
+
+@nb.njit(cache=True, inline="always")
+def _store_correction(C, i, ir, m0, m1, m2, m3, m4, m5):
+    """C_i from the accumulated moments (times 1/rho_i = ``ir``)."""
+    c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
+    for q in range(6):
+        C[i, q] = c[q]
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def correction_full(D, offsets, nbrs, h, kind, active, C):
     """Correction matrices C_i (N, 6) of the ``active`` rows over a full list (gather)."""
-    supp2 = 4.0 * h * h
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
@@ -170,25 +184,17 @@ def correction_full(D, offsets, nbrs, h, kind, active, C):
         m0 = m1 = m2 = m3 = m4 = m5 = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = nbrs[k]
-            dx = D[i, 0] - D[j, 0]
-            dy = D[i, 1] - D[j, 1]
-            dz = D[i, 2] - D[j, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= supp2:
-                continue
-            t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, dx, dy, dz, r2, hinv, inv_h5,
-                                                   h, tiny2, kind)
-            mj = D[j, MASS]
-            m0 += mj * t0
-            m1 += mj * t1
-            m2 += mj * t2
-            m3 += mj * t3
-            m4 += mj * t4
-            m5 += mj * t5
-        ir = D[i, INVRHO]
-        c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
-        for q in range(6):
-            C[i, q] = c[q]
+            inside, t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, h, hinv, inv_h5, tiny2,
+                                                           kind)
+            if inside:
+                mj = D[j, MASS]
+                m0 += mj * t0
+                m1 += mj * t1
+                m2 += mj * t2
+                m3 += mj * t3
+                m4 += mj * t4
+                m5 += mj * t5
+        _store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
@@ -197,43 +203,27 @@ def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
     (the first 6 columns of rates_half's ``buf``) as in :func:`rates_half`."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
-    supp2 = 4.0 * h * h
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
     for t in nb.prange(nchunk):
         b = buf[t]
-        for i in range(n):
-            for q in range(6):
-                b[i, q] = 0.0
+        b[:, :6] = 0.0
         for i in range(bounds[t], bounds[t + 1]):
             mi = D[i, MASS]
             for k in range(offsets[i], offsets[i + 1]):
                 j = nbrs[k]
-                dx = D[i, 0] - D[j, 0]
-                dy = D[i, 1] - D[j, 1]
-                dz = D[i, 2] - D[j, 2]
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= supp2:
+                inside, t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, h, hinv, inv_h5,
+                                                               tiny2, kind)
+                if not inside:
                     continue
-                t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, dx, dy, dz, r2, hinv,
-                                                       inv_h5, h, tiny2, kind)
-                mj = D[j, MASS]
-                b[i, 0] += mj * t0
-                b[i, 1] += mj * t1
-                b[i, 2] += mj * t2
-                b[i, 3] += mj * t3
-                b[i, 4] += mj * t4
-                b[i, 5] += mj * t5
                 # the j side: (x_i - x_j) (x) grad_j W_ji is the same -f d (x) d
-                b[j, 0] += mi * t0
-                b[j, 1] += mi * t1
-                b[j, 2] += mi * t2
-                b[j, 3] += mi * t3
-                b[j, 4] += mi * t4
-                b[j, 5] += mi * t5
+                mj = D[j, MASS]
+                for q, tq in enumerate((t0, t1, t2, t3, t4, t5)):
+                    b[i, q] += mj * tq
+                    b[j, q] += mi * tq
     for i in nb.prange(n):
-        m0 = m1 = m2 = m3 = m4 = m5 = 0.0
+        m0 = m1 = m2 = m3 = m4 = m5 = 0.0  # scalars: no heap allocation per row
         for t in range(nchunk):
             m0 += buf[t, i, 0]
             m1 += buf[t, i, 1]
@@ -241,10 +231,7 @@ def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
             m3 += buf[t, i, 3]
             m4 += buf[t, i, 4]
             m5 += buf[t, i, 5]
-        ir = D[i, INVRHO]
-        c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
-        for q in range(6):
-            C[i, q] = c[q]
+        _store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)

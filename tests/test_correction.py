@@ -11,6 +11,7 @@ from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.physics import frozen_material, frozen_settings
 from porosph import verification as vf
 from porosph.scenes import block, collision
+from collision_state import advanced_collision
 from wave_front import front_speed
 
 V2, V3 = frozen_settings(2), frozen_settings(3)
@@ -54,13 +55,7 @@ def test_free_spinning_sphere_keeps_its_angular_momentum(capsys):
 
 @pytest.fixture(scope="module")
 def v3_collision():
-    sc = collision(0.05, 0.03, 0.35, 10.0, 0.008)
-    it = Integrator(sc.particles, sc.spacing, V3, material=frozen_material(3))
-    e0 = dg.energy_budget(it.P)["total"]
-    p0, _ = dg.momentum(it.P)
-    while it.t < 0.004:
-        it.step()
-    return sc, it, e0, p0
+    return advanced_collision(V3, frozen_material(3))
 
 
 def test_v3_linear_momentum_to_round_off(v3_collision):

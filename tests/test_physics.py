@@ -7,6 +7,7 @@ from porosph.equations import velocity_gradient
 from porosph.integrator import Integrator, NumericalSettings
 from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.scenes import block, collision
+from collision_state import advanced_collision
 from wave_front import front_speed
 
 
@@ -47,13 +48,7 @@ def test_velocity_gradient_of_rigid_rotation_is_antisymmetric_in_bulk():
 
 @pytest.fixture(scope="module")
 def short_collision():
-    sc = collision(0.05, 0.03, 0.35, 10.0, 0.008)
-    it = Integrator(sc.particles, sc.spacing)
-    e0 = dg.energy_budget(it.P)["total"]
-    p0, _ = dg.momentum(it.P)
-    while it.t < 0.004:  # well into contact (about 10 mm of approach)
-        it.step()
-    return sc, it, e0, p0
+    return advanced_collision()
 
 
 def test_momentum_conserved_to_round_off(short_collision):
