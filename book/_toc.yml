@@ -1,6 +1,7 @@
 format: jb-book
 root: intro
 chapters:
+  - file: chapters/verdict
   - file: chapters/material_model
   - file: chapters/projectile_size
   - file: chapters/target_size

@@ -227,7 +227,8 @@ def cmd_baseline(args) -> int:
     if args.root is not None:
         checks.readable_dir("--root", args.root)
     if args.budget_s:
-        scen = rp.budgeted_subset(args.tier, args.budget_s, root=args.root)
+        scen = rp.budgeted_subset(args.tier, args.budget_s, root=args.root,
+                                  physics_version=args.physics_version)
     else:
         scen = rp.select(args.subset)[: args.limit]
     base = rp.make_baseline(args.tier, scen, root=args.root,

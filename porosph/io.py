@@ -281,9 +281,19 @@ def read_snapshot(path, name: str | int = -1) -> dict:
     return out
 
 
+def import_pyvista():
+    """pyvista, imported without the IProgress warning its tqdm.auto import prints in a
+    notebook without ipywidgets (progress bars are not used here)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="IProgress not found")
+        import pyvista
+    return pyvista
+
+
 def load_snapshot(path, name: str | int = -1):
     """A snapshot as ``pyvista.PolyData`` (points + all fields as point data)."""
-    import pyvista as pv
+    pv = import_pyvista()
     d = read_snapshot(path, name)
     cloud = pv.PolyData(d["position"])
     for k, val in d.items():

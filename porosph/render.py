@@ -17,7 +17,7 @@ from . import io
 def _pyvista():
     if not os.environ.get("VTK_DEFAULT_OPENGL_WINDOW"):
         os.environ["VTK_DEFAULT_OPENGL_WINDOW"] = "vtkEGLRenderWindow"
-    import pyvista as pv
+    pv = io.import_pyvista()
     pv.OFF_SCREEN = True
     return pv
 

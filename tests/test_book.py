@@ -31,8 +31,8 @@ def test_committed_chapters_are_executed():
         nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
         code = [c for c in nb.cells if c.cell_type == "code"]
         assert all(c.get("execution_count") for c in code), f"{name} is not executed"
-        assert any(c.get("metadata", {}).get("tags") == ["parameters"] for c in code) or \
-            any("injected-parameters" in c.get("metadata", {}).get("tags", []) for c in code)
+        assert any({"parameters", "injected-parameters"} & set(c.get("metadata", {}).get(
+            "tags", [])) for c in code), f"{name} has no parameters cell"
 
 
 def test_book_numbers_match_the_committed_records():

@@ -111,11 +111,12 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
 
 
 def budgeted_subset(tier: str, budget_s: float, workers: int = 2,
-                    root: Path | None = None) -> list[Scenario]:
+                    root: Path | None = None,
+                    physics_version: int | None = None) -> list[Scenario]:
     """Bracketing pairs of as many configurations as fit in ``budget_s`` of wall time on
     ``workers`` single-thread workers, cheapest configurations first (measured walls of
-    the committed records at ``tier``)."""
-    recs = load_records(tier, root)
+    the committed records at ``tier`` and ``physics_version``)."""
+    recs = load_records(tier, root, physics_version)
     by = defaultdict(list)
     for s in bracketing_scenarios():
         by[s.config].append(s)

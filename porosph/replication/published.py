@@ -124,15 +124,18 @@ class Bracket:
         return "lower_limit" if self.v_grow is not None else "upper_limit"
 
     def describe(self) -> str:
+        """'v_th +- err', '> v', '< v' or 'no runs', to two decimals (m/s)."""
+        def g(x):
+            return f"{round(x, 2):g}"
         if self.kind == "none":
             return "no runs"
         if self.kind == "lower_limit":
-            return f"> {self.v_grow:g}"
+            return f"> {g(self.v_grow)}"
         if self.kind == "upper_limit":
-            return f"< {self.v_frag:g}"
+            return f"< {g(self.v_frag)}"
         if self.kind == "inverted":  # fragments below a speed that grows: no threshold
-            return f"inverted (grows at {self.v_grow:g}, fragments at {self.v_frag:g})"
-        return f"{self.v_th:g} +- {self.err:g}"
+            return f"inverted (grows at {g(self.v_grow)}, fragments at {g(self.v_frag)})"
+        return f"{g(self.v_th)} +- {g(self.err)}"
 
 
 def bracket_of(outcomes) -> Bracket:
