@@ -363,9 +363,6 @@ class Integrator:
         solvers rebuild it from the simulated part)."""
         return self.P, self.p
 
-    #: which limit set the last time step: 'signal', 'acceleration' or 'approach'
-    DT_LIMITS = ("signal", "acceleration", "approach")
-
     def timestep(self) -> float:
         """The next dt; ``self.dt_limit`` = (limit, particle index) says what set it."""
         st = self.settings

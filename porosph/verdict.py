@@ -93,21 +93,22 @@ def _trend(claim, configs, label_of, version):
 
 
 def _fits(version):
-    """The fit-table claim per filling factor, at the finest tier with >= 3 thresholds."""
-    rows = []
+    """Our sigma_r per filling factor, at the finest tier with >= 3 thresholds."""
+    rows = {}
     for t in BEST_FIRST:  # finest first
-        res = rp.compare(t, physics_version=version)
-        for f in res["fits"]:
-            if f["sigma_r"] is None or any(r["phi"] == f["phi"] for r in rows):
-                continue
-            paper = dict(phi=f["phi"], sigma=f["pub_sigma_r"])
-            rows.append(dict(phi=f["phi"], tier=t, sigma=f["sigma_r"], err=f["sigma_r_err"],
-                             n=f["n"], paper=paper["sigma"]))
-    return {r["phi"]: r for r in rows}
+        for f in rp.compare(t, physics_version=version)["fits"]:
+            if f["sigma_r"] is not None and f["phi"] not in rows:
+                rows[f["phi"]] = dict(tier=t, sigma=f["sigma_r"], err=f["sigma_r_err"],
+                                      n=f["n"])
+    return rows
 
 
-#: the fit table's uncertainties of sigma_r (paper Table fits)
-PAPER_SIGMA_R_ERR = {0.15: 0.1, 0.25: 0.08, 0.35: 0.06}
+def _paper_fits():
+    """The paper's fit table (sigma_r and its uncertainty per filling factor)."""
+    import csv
+    with open(rp.PUBLISHED / "fits.csv") as f:
+        return {float(r["phi"]): (float(r["sigma_r"]), float(r["sigma_r_err"]))
+                for r in csv.DictReader(f)}
 
 
 def claims(version: int | None = None) -> list[dict]:
@@ -123,15 +124,14 @@ def claims(version: int | None = None) -> list[dict]:
                     verdict=threshold_verdict(b[0] if b else None, pub[ref])))
     # 2. projectile size: the power law per filling factor
     fits = _fits(version)
-    for phi in (0.15, 0.25, 0.35):
+    for phi, (paper_sigma, paper_err) in sorted(_paper_fits().items()):
         f = fits.get(phi)
-        paper_sigma = {0.15: -0.7, 0.25: -0.65, 0.35: -0.82}[phi]
         row = dict(claim=f"v_th falls with R_p (phi = {phi:.0%}): sigma_r",
-                   paper=f"{paper_sigma:g} +- {PAPER_SIGMA_R_ERR[phi]:g}")
+                   paper=f"{paper_sigma:g} +- {paper_err:g}")
         if f is None:
             out.append(dict(row, ours="-", tier="-", verdict=MISSING))
             continue
-        tol = 2 * np.hypot(PAPER_SIGMA_R_ERR[phi], f["err"])
+        tol = 2 * np.hypot(paper_err, f["err"])
         v = REPRODUCED if abs(f["sigma"] - paper_sigma) <= tol else (
             PARTLY if f["sigma"] < 0 else NOT)
         out.append(dict(row, ours=f"{f['sigma']:.2f} +- {f['err']:.2f} ({f['n']} thresholds)",
