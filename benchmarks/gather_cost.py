@@ -30,7 +30,7 @@ import json, re, sys
 import numba, numpy as np
 from porosph import equations, integrator
 from porosph.replication import Scenario, scene_of
-from porosph.simulation import integrator_for
+from porosph.solver import solver_for as integrator_for
 
 # the first lines of the pair loop (equations.rates_half) on purpose, without the physics
 @numba.njit(parallel=True, fastmath=True)

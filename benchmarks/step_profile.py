@@ -23,7 +23,7 @@ import numba
 
 from porosph import equations, integrator
 from porosph.replication import Scenario, scene_of
-from porosph.simulation import integrator_for
+from porosph.solver import solver_for as integrator_for
 
 
 def timed(table, name, fn):

@@ -56,7 +56,7 @@ import numba as nb
 import numpy as np
 
 from . import equations
-from .equations import INVRHO, MASS, TAU0
+from .columns import INVRHO, MASS, TAU0
 from .integrator import NumericalSettings
 from .kernels import CUBIC_SPLINE, kernel_id
 from .material import deviatoric_rate_components
@@ -171,6 +171,7 @@ class AxisymIntegrator(GhostIntegrator):
     more than skin/2, ghosts for every ring within list range of the axis)."""
 
     mirror_axes = (0,)
+    rings = True
 
     def __init__(self, particles, spacing, settings=None, compatible=True, **kw):
         settings = settings or NumericalSettings()

@@ -30,6 +30,23 @@ def emit_stamp(kind: str, payload: dict) -> None:
     display({STAMP_MIME: dict(kind=kind, payload=payload)}, raw=True)
 
 
+def book_summary(res: dict, configs) -> dict:
+    """The numbers a book page shows (from a replication.compare result): agreement counts
+    and each configuration's brackets."""
+    s = res["summary"]
+    keep = ("tier", "physics_version", "distinct_simulated", "distinct_agree",
+            "configs_with_both", "configs_inside_bracket")
+    return dict({k: s[k] for k in keep},
+                configs=[{k: c[k] for k in ("phi", "R_t_cm", "R_p_cm", "published", "ours")}
+                         for c in configs])
+
+
+def book_stamp(res: dict, configs) -> None:
+    """Record the page's numbers (emit_stamp) so that a test can recompute them from the
+    committed records and fail when book and records differ."""
+    emit_stamp("book", book_summary(res, configs))
+
+
 def stamps(nb, kind: str) -> list[dict]:
     """The stamps of ``kind`` an executed notebook (nbformat node) holds."""
     out = []
@@ -83,10 +100,16 @@ def build(book: Path | None = None, warnings_as_errors: bool = True) -> Path:
     return book / "_build" / "html"
 
 
-def chapters(book: Path | None = None) -> list[str]:
+def pages(book: Path | None = None) -> list[str]:
+    """Every page of the table of contents (path under the book, no suffix), in order."""
     import yaml
     toc = yaml.safe_load(((book or BOOK) / "_toc.yml").read_text())
-    return [Path(c["file"]).name for c in toc.get("chapters", [])]
+    return [c["file"] for c in toc.get("chapters", [])]
+
+
+def chapters(book: Path | None = None) -> list[str]:
+    """The notebook chapters (book/chapters/<name>.ipynb, executed from notebooks/)."""
+    return [Path(p).name for p in pages(book) if p.startswith("chapters/")]
 
 
 def run_all(parameters: dict | None = None) -> Path:
@@ -114,7 +137,8 @@ _IMGCHECK = """<!doctype html><html><body><pre id="out">pending</pre><script>
       im.onerror = () => res();
       im.src = s;
     })));
-    lines.push(`${p} ${ok}/${srcs.length}`);
+    const bad = doc.querySelectorAll(".stderr, .output.error, .traceback, .output_error").length;
+    lines.push(`${p} ${ok}/${srcs.length} ${bad}`);
   }
   document.getElementById("out").textContent = "IMGCHECK\\n" + lines.join("\\n") + "\\nEND";
 })();
@@ -122,10 +146,11 @@ _IMGCHECK = """<!doctype html><html><body><pre id="out">pending</pre><script>
 
 
 def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
-                  screenshot: Path | None = None, page: str = "chapters/porosity.html") -> dict:
-    """Open the built book in headless Chromium over a localhost server: every chapter's
-    images must load in the browser (naturalWidth > 0), and one page is screenshotted.
-    Returns {'pages': {page: (loaded, total)}, 'screenshot': path}."""
+                  screenshot: Path | None = None, page: str = "chapters/verdict.html") -> dict:
+    """Open the built book in headless Chromium over a localhost server: every page is
+    loaded, its images counted as loaded in the browser (naturalWidth > 0) and its error or
+    warning (stderr) outputs counted; one page (the verdict) is screenshotted.
+    Returns {'pages': {page: (loaded, total, error_outputs)}, 'screenshot': path}."""
     import functools
     import http.server
     import re
@@ -133,9 +158,9 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
     import threading
 
     html = Path(html or BOOK / "_build" / "html")
-    pages = [f"chapters/{n}.html" for n in chapters()]
+    names = [f"{p}.html" for p in pages(html.parents[1])]  # html is <book>/_build/html
     check = html / "_imgcheck.html"
-    check.write_text(_IMGCHECK % json_list(pages))
+    check.write_text(_IMGCHECK % json_list(names))
     class Quiet(http.server.SimpleHTTPRequestHandler):
         def log_message(self, *args):
             pass
@@ -156,9 +181,9 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
                                    f"{r.stderr[-2000:]}")
             res = {}
             for line in m.group(1).splitlines():
-                name, frac = line.rsplit(" ", 1)
+                name, frac, bad = line.rsplit(" ", 2)
                 a, b = frac.split("/")
-                res[name] = (int(a), int(b))
+                res[name] = (int(a), int(b), int(bad))
             shot = Path(screenshot or html / "_screenshot.png")
             subprocess.run([chromium, *flags, f"--screenshot={shot}", "--window-size=1280,2400",
                             "--virtual-time-budget=10000", f"{base}/{page}"],

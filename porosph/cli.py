@@ -66,7 +66,9 @@ def _check_run_args(args):
     """Every option of ``run`` checked before any work (one line naming it, exit 2)."""
     from . import checks
     from .scenes import validate_collision
-    from .simulation import check_run_options, record_stem
+    from .naming import record_stem
+    from .simulation import check_run_options
+    from .solver import solver_class
     validate_collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
                        args.spacing_mm / 1000.0)
     for name in ("rotate_target", "rotate_projectile"):
@@ -84,7 +86,7 @@ def _check_run_args(args):
         snap = args.out / (record_stem(dict(R_t=args.rt / 100, R_p=args.rp / 100,
                                             phi=args.phi, v=args.v,
                                             spacing=args.spacing_mm / 1000)) + ".h5")
-    if args.checkpoint is not None and args.geometry != "3d":
+    if args.checkpoint is not None and not solver_class(args.geometry).checkpointable:
         raise ValueError(f"--checkpoint: checkpoints are implemented for 3-D scenes only, "
                          f"not --geometry {args.geometry}")
     check_run_options(args.t_end, args.check_interval, snap, args.snapshot_interval,

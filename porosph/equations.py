@@ -32,19 +32,15 @@ import math
 import numba as nb
 import numpy as np
 
+from .columns import *  # noqa: F401,F403  (the packed-row and accumulator columns)
+from .columns import (B_AX, B_AY, B_AZ, B_DRHO, B_DUA, B_DUS, B_L00, B_L01, B_L02, B_L10,
+                      B_L11, B_L12, B_L20, B_L21, B_L22, B_MUMAX, BUF_WIDTH, INVRHO, MASS,
+                      PACK_WIDTH, SOUND, TAU0, V0, X0)
+from .correction import corrected_pair
 from .kernels import grad_factor, grad_factor_q
-from .kernels import w as kernel_w
 from .material import deviatoric_rate_components
 
 
-# Columns of the packed neighbour-data array D (one row per particle, read for every j).
-X0, V0, MASS, INVRHO, SOUND, TAU0 = 0, 3, 6, 7, 8, 9
-PACK_WIDTH = 15
-
-#: Largest entry of a correction matrix C_i before it is replaced by the identity.
-CORRECTION_MAX_ENTRY = 5.0
-#: Smallest det(M_i) / (tr(M_i)/3)^3 accepted (an ill-conditioned M_i gets C_i = I).
-CORRECTION_MIN_CONDITION = 1e-3
 
 
 @nb.njit(cache=True, inline="always")
@@ -97,141 +93,6 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     pi_ij = (-0.5 * alpha * (D[i, SOUND] + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
         D[i, INVRHO] + D[j, INVRHO])
     return gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, -muij
-
-
-@nb.njit(cache=True, inline="always")
-def sym_apply(C, i, x, y, z):
-    """C_i (symmetric, stored xx yy zz xy xz yz) times the vector (x, y, z)."""
-    return (C[i, 0] * x + C[i, 3] * y + C[i, 4] * z,
-            C[i, 3] * x + C[i, 1] * y + C[i, 5] * z,
-            C[i, 4] * x + C[i, 5] * y + C[i, 2] * z)
-
-
-@nb.njit(cache=True, inline="always")
-def tau_apply(D, i, x, y, z):
-    """tau_i = sigma_i / rho_i^2 (columns TAU0.. of D) times the vector (x, y, z)."""
-    return (D[i, TAU0 + 0] * x + D[i, TAU0 + 3] * y + D[i, TAU0 + 4] * z,
-            D[i, TAU0 + 3] * x + D[i, TAU0 + 1] * y + D[i, TAU0 + 5] * z,
-            D[i, TAU0 + 4] * x + D[i, TAU0 + 5] * y + D[i, TAU0 + 2] * z)
-
-
-@nb.njit(cache=True, inline="always")
-def corrected_pair(D, C, i, j, gx, gy, gz):
-    """C_i g, C_j g, their mean and the corrected stress term tau_i C_i g + tau_j C_j g."""
-    gix, giy, giz = sym_apply(C, i, gx, gy, gz)
-    gjx, gjy, gjz = sym_apply(C, j, gx, gy, gz)
-    fix, fiy, fiz = tau_apply(D, i, gix, giy, giz)
-    fjx, fjy, fjz = tau_apply(D, j, gjx, gjy, gjz)
-    return (gix, giy, giz, gjx, gjy, gjz, 0.5 * (gix + gjx), 0.5 * (giy + gjy),
-            0.5 * (giz + gjz), fix + fjx, fiy + fjy, fiz + fjz)
-
-
-@nb.njit(cache=True, inline="always")
-def invert_moments(m0, m1, m2, m3, m4, m5):
-    """C = M^-1 of the symmetric moment matrix M (xx yy zz xy xz yz), or the identity where
-    M is ill-conditioned (det below CORRECTION_MIN_CONDITION (tr M / 3)^3) or an entry of
-    C exceeds CORRECTION_MAX_ENTRY."""
-    c0 = m1 * m2 - m5 * m5
-    c1 = m0 * m2 - m4 * m4
-    c2 = m0 * m1 - m3 * m3
-    c3 = m4 * m5 - m3 * m2
-    c4 = m3 * m5 - m4 * m1
-    c5 = m3 * m4 - m0 * m5
-    det = m0 * c0 + m3 * c3 + m4 * c4
-    tr = (m0 + m1 + m2) / 3.0
-    if not (tr > 0.0) or not (det > CORRECTION_MIN_CONDITION * tr * tr * tr):
-        return 1.0, 1.0, 1.0, 0.0, 0.0, 0.0
-    inv = 1.0 / det
-    out = (c0 * inv, c1 * inv, c2 * inv, c3 * inv, c4 * inv, c5 * inv)
-    for q in range(6):
-        if abs(out[q]) > CORRECTION_MAX_ENTRY:
-            return 1.0, 1.0, 1.0, 0.0, 0.0, 0.0
-    return out
-
-
-@nb.njit(cache=True, inline="always")
-def _moment_terms(D, i, j, h, hinv, inv_h5, tiny2, kind):
-    """-f d (x) d of a pair (g = f d, d = x_i - x_j): its contribution to M_i and M_j
-    before 1/rho; ``inside`` False when the pair is beyond the kernel support."""
-    dx = D[i, 0] - D[j, 0]
-    dy = D[i, 1] - D[j, 1]
-    dz = D[i, 2] - D[j, 2]
-    r2 = dx * dx + dy * dy + dz * dz
-    if r2 >= 4.0 * h * h:
-        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    rinv = 1.0 / math.sqrt(max(r2, tiny2))
-    f = -grad_factor_q(r2 * rinv * hinv, h * rinv, inv_h5, kind)
-    return True, f * dx * dx, f * dy * dy, f * dz * dz, f * dx * dy, f * dx * dz, f * dy * dz
-
-
-@nb.njit(cache=True, inline="always")
-def _store_correction(C, i, ir, m0, m1, m2, m3, m4, m5):
-    """C_i from the accumulated moments (times 1/rho_i = ``ir``)."""
-    c = invert_moments(m0 * ir, m1 * ir, m2 * ir, m3 * ir, m4 * ir, m5 * ir)
-    for q in range(6):
-        C[i, q] = c[q]
-
-
-@nb.njit(parallel=True, cache=True, fastmath=True)
-def correction_full(D, offsets, nbrs, h, kind, active, C):
-    """Correction matrices C_i (N, 6) of the ``active`` rows over a full list (gather)."""
-    hinv = 1.0 / h
-    inv_h5 = hinv ** 5
-    tiny2 = 1e-24 * h * h
-    for i in nb.prange(D.shape[0]):
-        if not active[i]:
-            continue
-        m0 = m1 = m2 = m3 = m4 = m5 = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbrs[k]
-            inside, t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, h, hinv, inv_h5, tiny2,
-                                                           kind)
-            if inside:
-                mj = D[j, MASS]
-                m0 += mj * t0
-                m1 += mj * t1
-                m2 += mj * t2
-                m3 += mj * t3
-                m4 += mj * t4
-                m5 += mj * t5
-        _store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
-
-
-@nb.njit(parallel=True, cache=True, fastmath=True)
-def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
-    """Correction matrices C_i (N, 6) from a half list: each pair once, per-chunk buffers
-    (the first 6 columns of rates_half's ``buf``) as in :func:`rates_half`."""
-    n = D.shape[0]
-    nchunk = bounds.shape[0] - 1
-    hinv = 1.0 / h
-    inv_h5 = hinv ** 5
-    tiny2 = 1e-24 * h * h
-    for t in nb.prange(nchunk):
-        b = buf[t]
-        b[:, :6] = 0.0
-        for i in range(bounds[t], bounds[t + 1]):
-            mi = D[i, MASS]
-            for k in range(offsets[i], offsets[i + 1]):
-                j = nbrs[k]
-                inside, t0, t1, t2, t3, t4, t5 = _moment_terms(D, i, j, h, hinv, inv_h5,
-                                                               tiny2, kind)
-                if not inside:
-                    continue
-                # the j side: (x_i - x_j) (x) grad_j W_ji is the same -f d (x) d
-                mj = D[j, MASS]
-                for q, tq in enumerate((t0, t1, t2, t3, t4, t5)):
-                    b[i, q] += mj * tq
-                    b[j, q] += mi * tq
-    for i in nb.prange(n):
-        m0 = m1 = m2 = m3 = m4 = m5 = 0.0  # scalars: no heap allocation per row
-        for t in range(nchunk):
-            m0 += buf[t, i, 0]
-            m1 += buf[t, i, 1]
-            m2 += buf[t, i, 2]
-            m3 += buf[t, i, 3]
-            m4 += buf[t, i, 4]
-            m5 += buf[t, i, 5]
-        _store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
@@ -348,9 +209,6 @@ def velocity_gradient(x, v, m, rho, offsets, nbrs, h, kind, out):
                     out[i, a, b] += volj * dv * g[b]
 
 
-# Accumulator columns of the per-chunk buffers used by rates_half:
-# per particle: acc (3), drho, L (9), du_stress, du_av, max |mu_ij|
-BUF_WIDTH = 16
 
 
 def chunk_bounds(offsets: np.ndarray, nchunk: int) -> np.ndarray:
@@ -368,8 +226,10 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alp
 
     Every pair term is computed once and added to i and, with the opposite sign where the
     physics says so, to j.  Each chunk of particles (one per thread) accumulates into its
-    own buffer ``buf[chunk]`` (N x 16), so no atomics are needed; a second parallel pass sums
-    the buffers and evaluates the deviatoric rate."""
+    own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.columns), so no
+    atomics are needed; a second parallel pass sums the buffers and evaluates the deviatoric
+    rate.  One long kernel on purpose: it is the hot loop, and every split would cost another
+    pass over the pairs or a heap temporary per particle."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
     supp2 = 4.0 * h * h
@@ -459,59 +319,59 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alp
                 dav += 0.5 * mj * pvg
                 mumax = max(mumax, mmu)
                 # j side: grad_j W_ji = -g and v_j - v_i = -w, so products w g keep their sign
-                b[j, 0] -= mi * px
-                b[j, 1] -= mi * py
-                b[j, 2] -= mi * pz
-                b[j, 3] += mi * vgj
-                b[j, 4] -= mi * jxgx
-                b[j, 5] -= mi * jxgy
-                b[j, 6] -= mi * jxgz
-                b[j, 7] -= mi * jygx
-                b[j, 8] -= mi * jygy
-                b[j, 9] -= mi * jygz
-                b[j, 10] -= mi * jzgx
-                b[j, 11] -= mi * jzgy
-                b[j, 12] -= mi * jzgz
-                b[j, 13] -= 0.5 * mi * wf
-                b[j, 14] += 0.5 * mi * pvg
-                b[j, 15] = max(b[j, 15], mmu)
-            b[i, 0] += a0
-            b[i, 1] += a1
-            b[i, 2] += a2
-            b[i, 3] += dr
-            b[i, 4] += l00
-            b[i, 5] += l01
-            b[i, 6] += l02
-            b[i, 7] += l10
-            b[i, 8] += l11
-            b[i, 9] += l12
-            b[i, 10] += l20
-            b[i, 11] += l21
-            b[i, 12] += l22
-            b[i, 13] += dst
-            b[i, 14] += dav
-            b[i, 15] = max(b[i, 15], mumax)
+                b[j, B_AX] -= mi * px
+                b[j, B_AY] -= mi * py
+                b[j, B_AZ] -= mi * pz
+                b[j, B_DRHO] += mi * vgj
+                b[j, B_L00] -= mi * jxgx
+                b[j, B_L01] -= mi * jxgy
+                b[j, B_L02] -= mi * jxgz
+                b[j, B_L10] -= mi * jygx
+                b[j, B_L11] -= mi * jygy
+                b[j, B_L12] -= mi * jygz
+                b[j, B_L20] -= mi * jzgx
+                b[j, B_L21] -= mi * jzgy
+                b[j, B_L22] -= mi * jzgz
+                b[j, B_DUS] -= 0.5 * mi * wf
+                b[j, B_DUA] += 0.5 * mi * pvg
+                b[j, B_MUMAX] = max(b[j, B_MUMAX], mmu)
+            b[i, B_AX] += a0
+            b[i, B_AY] += a1
+            b[i, B_AZ] += a2
+            b[i, B_DRHO] += dr
+            b[i, B_L00] += l00
+            b[i, B_L01] += l01
+            b[i, B_L02] += l02
+            b[i, B_L10] += l10
+            b[i, B_L11] += l11
+            b[i, B_L12] += l12
+            b[i, B_L20] += l20
+            b[i, B_L21] += l21
+            b[i, B_L22] += l22
+            b[i, B_DUS] += dst
+            b[i, B_DUA] += dav
+            b[i, B_MUMAX] = max(b[i, B_MUMAX], mumax)
     for i in nb.prange(n):
         # scalar sums (a per-particle temporary array would be a heap allocation per row)
         a0 = a1 = a2 = dr = dst = dav = mumax = 0.0
         l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
         for t in range(nchunk):
-            a0 += buf[t, i, 0]
-            a1 += buf[t, i, 1]
-            a2 += buf[t, i, 2]
-            dr += buf[t, i, 3]
-            l00 += buf[t, i, 4]
-            l01 += buf[t, i, 5]
-            l02 += buf[t, i, 6]
-            l10 += buf[t, i, 7]
-            l11 += buf[t, i, 8]
-            l12 += buf[t, i, 9]
-            l20 += buf[t, i, 10]
-            l21 += buf[t, i, 11]
-            l22 += buf[t, i, 12]
-            dst += buf[t, i, 13]
-            dav += buf[t, i, 14]
-            mumax = max(mumax, buf[t, i, 15])
+            a0 += buf[t, i, B_AX]
+            a1 += buf[t, i, B_AY]
+            a2 += buf[t, i, B_AZ]
+            dr += buf[t, i, B_DRHO]
+            l00 += buf[t, i, B_L00]
+            l01 += buf[t, i, B_L01]
+            l02 += buf[t, i, B_L02]
+            l10 += buf[t, i, B_L10]
+            l11 += buf[t, i, B_L11]
+            l12 += buf[t, i, B_L12]
+            l20 += buf[t, i, B_L20]
+            l21 += buf[t, i, B_L21]
+            l22 += buf[t, i, B_L22]
+            dst += buf[t, i, B_DUS]
+            dav += buf[t, i, B_DUA]
+            mumax = max(mumax, buf[t, i, B_MUMAX])
         acc[i, 0] = a0
         acc[i, 1] = a1
         acc[i, 2] = a2
@@ -529,85 +389,3 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alp
             ds[i, q] = r6[q]
 
 
-# ------------------------------------------------------------- artificial stress ---
-#: Exponent n of the pair weight (W(r)/W(dp))^n (Monaghan 2000; Gray, Monaghan & Swift 2001).
-ARTIFICIAL_STRESS_N = 4
-
-
-@nb.njit(parallel=True, cache=True)
-def artificial_stress_tensors(D, eps, R):
-    """R_i = -eps sum_k max(lambda_k, 0) e_k e_k^T from the eigen-decomposition of
-    tau_i = sigma_i/rho_i^2 (columns TAU0.. of D): a repulsion only along principal
-    directions in tension (Gray, Monaghan & Swift 2001, eqs. 22-24).  R is (N, 6) in the
-    order xx, yy, zz, xy, xz, yz of tau."""
-    for i in nb.prange(D.shape[0]):
-        a = np.empty((3, 3))
-        a[0, 0] = D[i, TAU0 + 0]
-        a[1, 1] = D[i, TAU0 + 1]
-        a[2, 2] = D[i, TAU0 + 2]
-        a[0, 1] = a[1, 0] = D[i, TAU0 + 3]
-        a[0, 2] = a[2, 0] = D[i, TAU0 + 4]
-        a[1, 2] = a[2, 1] = D[i, TAU0 + 5]
-        lam, e = np.linalg.eigh(a)
-        for q in range(6):
-            R[i, q] = 0.0
-        for k in range(3):
-            if lam[k] <= 0.0:
-                continue
-            c = -eps * lam[k]
-            R[i, 0] += c * e[0, k] * e[0, k]
-            R[i, 1] += c * e[1, k] * e[1, k]
-            R[i, 2] += c * e[2, k] * e[2, k]
-            R[i, 3] += c * e[0, k] * e[1, k]
-            R[i, 4] += c * e[0, k] * e[2, k]
-            R[i, 5] += c * e[1, k] * e[2, k]
-
-
-@nb.njit(cache=True, fastmath=True)
-def artificial_stress_forces(D, R, offsets, nbrs, h, kind, w_dp, half, acc, du_num):
-    """Add the artificial-stress acceleration sum_j m_j (R_i + R_j) f_ij^n . grad_i W_ij,
-    f_ij = W(r_ij)/W(dp), to ``acc`` and its work -1/2 sum_j m_j w_ij . (...) to the
-    numerical-heating rate ``du_num`` (it is not material physics).  ``half``: the list holds
-    each pair once (both sides are updated); else each row gathers its own neighbours.
-    Serial: a study option, not on the production path."""
-    n = D.shape[0]
-    supp2 = 4.0 * h * h
-    hinv = 1.0 / h
-    inv_h5 = hinv ** 5
-    tiny2 = 1e-24 * h * h
-    for i in range(n):
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbrs[k]
-            dx = D[i, 0] - D[j, 0]
-            dy = D[i, 1] - D[j, 1]
-            dz = D[i, 2] - D[j, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= supp2:
-                continue
-            rinv = 1.0 / math.sqrt(max(r2, tiny2))
-            r = r2 * rinv
-            f = grad_factor_q(r * hinv, h * rinv, inv_h5, kind)
-            fn = (kernel_w(r, h, kind) / w_dp) ** ARTIFICIAL_STRESS_N
-            gx, gy, gz = f * dx, f * dy, f * dz
-            rxx = (R[i, 0] + R[j, 0]) * fn
-            ryy = (R[i, 1] + R[j, 1]) * fn
-            rzz = (R[i, 2] + R[j, 2]) * fn
-            rxy = (R[i, 3] + R[j, 3]) * fn
-            rxz = (R[i, 4] + R[j, 4]) * fn
-            ryz = (R[i, 5] + R[j, 5]) * fn
-            fx = rxx * gx + rxy * gy + rxz * gz
-            fy = rxy * gx + ryy * gy + ryz * gz
-            fz = rxz * gx + ryz * gy + rzz * gz
-            wf = ((D[i, V0] - D[j, V0]) * fx + (D[i, V0 + 1] - D[j, V0 + 1]) * fy
-                  + (D[i, V0 + 2] - D[j, V0 + 2]) * fz)
-            mj = D[j, MASS]
-            acc[i, 0] += mj * fx
-            acc[i, 1] += mj * fy
-            acc[i, 2] += mj * fz
-            du_num[i] -= 0.5 * mj * wf
-            if half:
-                mi = D[i, MASS]
-                acc[j, 0] -= mi * fx
-                acc[j, 1] -= mi * fy
-                acc[j, 2] -= mi * fz
-                du_num[j] -= 0.5 * mi * wf

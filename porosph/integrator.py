@@ -18,7 +18,8 @@ from dataclasses import dataclass, fields
 import numba as nb
 import numpy as np
 
-from . import equations
+from . import artificial_stress, correction, equations
+from . import diagnostics as dg
 from .kernels import SUPPORT, kernel_id
 from .kernels import w as w_kernel
 from .material import (RHO_S, MaterialVariant, compressive_strength_slope_from,
@@ -44,7 +45,7 @@ class NumericalSettings:
     particles (bounded by the spread of the velocities), so that no pair closes more than
     C h in a step -- before contact the signal speed knows nothing of the approaching body
     (0 = off); gradient_correction: the kernel-gradient (tensorial) correction, see
-    equations.correction_half; av_sound: the sound speed in the artificial viscosity,
+    correction.correction_half; av_sound: the sound speed in the artificial viscosity,
     'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
     (the group code's for the Sirono EOS)."""
 
@@ -283,7 +284,7 @@ class Integrator:
         corrected = st.gradient_correction
         if self.pairs == "full":
             if corrected:
-                equations.correction_full(self._D, self.nlist.offsets, self.nlist.indices,
+                correction.correction_full(self._D, self.nlist.offsets, self.nlist.indices,
                                           self.h, self.kind, self._all_rows, self._C)
             equations.rates(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                             self.nlist.offsets, self.nlist.indices, self.h, self.kind,
@@ -299,7 +300,7 @@ class Integrator:
         if self._bounds is None:
             self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
         if corrected:
-            equations.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
+            correction.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
                                       self._bounds, self.h, self.kind, self._buf, self._C)
         equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                              self.nlist.offsets, self.nlist.indices, self._bounds, self.h,
@@ -312,17 +313,40 @@ class Integrator:
         eps = self.settings.artificial_stress
         if not eps > 0:
             return
-        equations.artificial_stress_tensors(self._D, eps, self._R)
-        equations.artificial_stress_forces(self._D, self._R, self.nlist.offsets,
+        artificial_stress.artificial_stress_tensors(self._D, eps, self._R)
+        artificial_stress.artificial_stress_forces(self._D, self._R, self.nlist.offsets,
                                            self.nlist.indices, self.h, self.kind, self._w_dp,
                                            self.pairs == "half", self.acc, self.dua)
+
+    # -- whole-body measures (porosph.solver.Solver) ---------------------------------
+    #: particles are 3-D points; the axisymmetric solver's are rings
+    rings = False
+
+    def energy_budget(self, P) -> dict:
+        """Energy split of a whole-body state (``state()``), with this run's material."""
+        return dg.energy_budget(P, axisym=self.rings,
+                                shear_to_bulk=self.material.shear_to_bulk)
+
+    def momentum(self, P):
+        """(linear, angular) momentum of a whole-body state."""
+        return dg.momentum(P, axisym=self.rings)
+
+    def analyse(self, P, m_t: float, m_p: float, e_init: float, link: float):
+        """Outcome record and fragment ranks of a whole-body state (diagnostics.analyse)."""
+        return dg.analyse(P, m_t, m_p, e_init, link, rho_s=self.rho_s, axisym=self.rings)
+
+    def bulk_kinetic_energy(self, ranked, P, link: float) -> float:
+        """Kinetic energy of the fragments moving apart (rings on the axis form one body)."""
+        return dg.bulk_kinetic_energy(ranked, P.m, P.v,
+                                      dg.touches_axis(P.x, link) if self.rings else None)
 
     # -- checkpoints ----------------------------------------------------------------
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
     #: the state below is all a step reads; solvers with more (ghost lists) set False
     checkpointable = True
 
-    def _check_3d(self):
+    def require_checkpointable(self) -> None:
+        """Refuse (ValueError) where checkpoint_state would not hold the whole state."""
         if not self.checkpointable:
             raise ValueError(f"checkpoints are implemented for 3-D scenes only, not "
                              f"{type(self).__name__}")
@@ -331,7 +355,7 @@ class Integrator:
         """Everything the next step reads, as plain arrays: the particles, the rates of the
         last evaluation (the next half kick uses them), the positions at the last list build
         and the clock.  :meth:`restore_state` continues bit for bit."""
-        self._check_3d()
+        self.require_checkpointable()
         d = {f"P_{f.name}": getattr(self.P, f.name) for f in fields(self.P)}
         d.update({k: getattr(self, k) for k in self._RATES})
         d["x_built"] = self.nlist.x_built
@@ -340,7 +364,7 @@ class Integrator:
 
     def restore_state(self, d) -> None:
         """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
-        self._check_3d()
+        self.require_checkpointable()
         if d["P_x"].shape != self.P.x.shape:
             raise ValueError(f"checkpoint of {d['P_x'].shape[0]} particles, scene has "
                              f"{self.P.n}")

@@ -226,7 +226,7 @@ class VerletList:
         self.indices = None
         self.x_built = None
         self.builds = 0
-        self._scratch = np.empty(0, np.int32)  # candidate slots, kept between builds
+        self.scratch = np.empty(0, np.int32)  # candidate slots, kept between builds
 
     def needs_rebuild(self, x: np.ndarray) -> bool:
         if self.offsets is None or self.x_built.shape != x.shape:
@@ -238,8 +238,8 @@ class VerletList:
         per-particle array (x included) before using the list."""
         order, keys, dims = cell_order(x, self.r_list)
         xs = np.ascontiguousarray(x[order])
-        self.offsets, self.indices, self._scratch = build_list(
-            xs, keys, dims, self.r_list, self.half, self._scratch)
+        self.offsets, self.indices, self.scratch = build_list(
+            xs, keys, dims, self.r_list, self.half, self.scratch)
         self.x_built = xs.copy()
         self.builds += 1
         return order

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from . import equations
+from . import correction, equations
 from .integrator import Integrator
 from .neighbours import build_list, cell_order, max_displacement_axial
 from .particles import Particles
@@ -152,8 +152,8 @@ class GhostIntegrator(Integrator):
         order, keys, dims = cell_order(X, nl.r_list)
         self._src = np.ascontiguousarray(src[order])
         self._image = np.ascontiguousarray(image[order])
-        nl.offsets, nl.indices, nl._scratch = build_list(
-            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl._scratch)
+        nl.offsets, nl.indices, nl.scratch = build_list(
+            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl.scratch)
         nl.builds += 1
         self._built = P.x.copy()
         self.ghost_count = len(src) - P.n
@@ -193,7 +193,7 @@ class MirrorIntegrator(GhostIntegrator):
         real = self._image == 0
         corrected = st.gradient_correction
         if corrected:  # the particles' matrices, then their images' (C is a tensor)
-            equations.correction_full(self._Dc, self.nlist.offsets, self.nlist.indices,
+            correction.correction_full(self._Dc, self.nlist.offsets, self.nlist.indices,
                                       self.h, self.kind, real, self._Cc)
             mirror_tensor_rows(self._Cc, self._real_row, self._src, self._image, S_SIGN)
         o = self._out

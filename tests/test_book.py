@@ -105,9 +105,13 @@ def test_built_book_shows_its_figures_in_a_browser(tmp_path):
     shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
     html = book.build(tmp_book)
     res = book.browser_check(html, screenshot=tmp_path / "page.png")
-    assert set(res["pages"]) == {f"chapters/{n}.html" for n in book.chapters()}
-    for page, (loaded, total) in res["pages"].items():
-        assert total >= 1 and loaded == total, (page, loaded, total)
+    assert set(res["pages"]) == {f"{p}.html" for p in book.pages(tmp_book)}
+    chapters = {f"chapters/{n}.html" for n in book.chapters(tmp_book)}
+    for page, (loaded, total, bad) in res["pages"].items():
+        assert loaded == total, (page, loaded, total)
+        assert bad == 0, f"{page} shows {bad} error or warning outputs"
+        if page in chapters:
+            assert total >= 1, f"{page} has no figure"
     img = mpimg.imread(res["screenshot"])[..., :3]
     coloured = np.abs(img - img.mean(axis=2, keepdims=True)).max(axis=2) > 0.1
     assert coloured.mean() > 0.002  # coloured figure content rendered on the page

@@ -228,7 +228,7 @@ def test_pareto_table_and_front_from_records(tmp_path):
     from dataclasses import asdict
 
     from porosph import io
-    from porosph import pareto as pa
+    from porosph.replication import pareto as pa
     c = (0.35, 0.1, 0.06)  # published 12.25 +- 0.25
     for tier, v, grows, wall in (("x4", 18.0, True, 30.0), ("x4", 20.0, False, 20.0),
                                  ("x2", 11.0, True, 600.0), ("x2", 12.0, False, 500.0)):
@@ -249,7 +249,7 @@ def test_per_tier_means_and_the_shared_set_comparison():
     """Per-tier means are over whatever is bracketed; the shared-set comparison of
     neighbouring tiers uses only the configurations both have, so a finer tier that has
     only the easy configuration does not look better than the coarser one on that one."""
-    from porosph import pareto as pa
+    from porosph.replication import pareto as pa
 
     def row(cfg, tier, e, wall):
         return dict(config=cfg, tier=tier, geometry="3d", spacing_mm=rp.tier_spacing(tier) * 1e3,

@@ -24,6 +24,7 @@ def test_artificial_stress_tensor_acts_only_along_tension():
     """R = -eps sum_k max(lambda_k, 0) e_k e_k^T (Gray, Monaghan & Swift 2001): a rotated
     state with one tensile principal stress gives R along that direction only."""
     import numpy as np
+    from porosph import artificial_stress as ast
     from porosph import equations as eq
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
@@ -34,7 +35,7 @@ def test_artificial_stress_tensor_acts_only_along_tension():
         D[0, eq.TAU0 + k] = tau[a, b]
         D[1, eq.TAU0 + k] = -abs(tau[a, b]) if a == b else 0.0  # pure compression
     R = np.zeros((2, 6))
-    eq.artificial_stress_tensors(D, 0.3, R)
+    ast.artificial_stress_tensors(D, 0.3, R)
     want = -0.3 * 2.0 * np.outer(q[:, 0], q[:, 0])
     got = np.array([[R[0, 0], R[0, 3], R[0, 4]], [R[0, 3], R[0, 1], R[0, 5]],
                     [R[0, 4], R[0, 5], R[0, 2]]])

@@ -7,7 +7,8 @@ nothing lost or corrupted, and finished records are skipped.
 
 One module per job -- ``tiers``, ``published`` (the paper's tables), ``records`` (the only
 owner of data paths), ``runs`` (runs, sweeps, bisection), ``comparison``, ``ci``,
-``convergence``, ``stamps`` (book-page numbers) -- and every public name re-exported here.
+``convergence``, ``studies`` (the study chapters' queries), ``pareto`` (run time against
+error) -- and every public name re-exported here (book-page stamps live in porosph.book).
 """
 from __future__ import annotations
 
@@ -15,12 +16,13 @@ import os  # noqa: F401  (tests patch os.cpu_count through rp.os)
 
 from ..physics import FROZEN as PHYSICS_VERSIONS  # noqa: F401
 from ..physics import PHYSICS_VERSION, check_version  # noqa: F401
-from . import ci, comparison, convergence, published, records, runs, stamps, tiers  # noqa: F401
+from ..book import book_stamp, book_summary  # noqa: F401
+from . import ci, comparison, convergence, published, records, runs, studies, tiers  # noqa: F401
 from .ci import (baseline_name, budgeted_subset, ci_check, decision_of,  # noqa: F401
                  expected_wall, make_baseline, read_baseline, validate_early_stop)
 from .comparison import (compare, format_comparison, format_side_by_side,  # noqa: F401
                          geometry_agreement, outcome_agreement, power_law_fit,
-                         version_summary)
+                         fit_table, tier_series, version_summary)
 from .convergence import extrapolate_threshold  # noqa: F401
 from .published import (PUBLISHED, Bracket, Scenario, bracket_of,  # noqa: F401
                         bracketing_scenarios, distinct_scenarios, published_brackets,
@@ -31,6 +33,5 @@ from .records import (BASELINES, RESULTS, ROOT, SNAPSHOTS, UNFINISHED,  # noqa: 
                       record_row, snapshot_path)
 from .runs import (bisect_threshold, keep_unfinished, run_scenario, scene_of,  # noqa: F401
                    snapshot_run, sweep)
-from .stamps import book_stamp, book_summary  # noqa: F401
 from .tiers import (GEOMETRIES, PAPER_SPACING_MM, TIER_ALIASES, TIERS, tier_for,  # noqa: F401
                     tier_geometry, tier_name, tier_spacing)

@@ -11,8 +11,8 @@ import os
 import numpy as np
 
 from .. import io
-from ..physics import PHYSICS_VERSION
-from .tiers import PAPER_SPACING_MM, TIERS, tier_geometry, tier_name
+from ..physics import PHYSICS_VERSION, axisym_available
+from .tiers import PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing
 from .published import PUBLISHED, published_brackets, published_runs
 from .records import lattice_bracket, load_records
 
@@ -288,3 +288,52 @@ def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None) -> di
                    wall_a=float(sum(r["wall_a"] or 0 for r in rows)),
                    wall_b=float(sum(r["wall_b"] or 0 for r in rows)))
     return dict(rows=rows, configs=configs, summary=summary)
+
+
+#: 3-D and fast-mode tiers, finest last, that a section figure draws beside its own tier
+SERIES_TIERS = ("x4", "x3", "x2", "x1.5", "x1", "a1")
+
+
+def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
+                versions=None, root: Path | None = None) -> list[dict]:
+    """Our thresholds of the configurations ``select(config)`` keeps, one series per tier
+    that has records for them: dict(tier, spacing_mm, physics_version, configs).  For each
+    tier the first of ``versions`` (default: PHYSICS_VERSION, then 2) with any such
+    configuration is used, and named, so no series mixes physics versions.  ``exclude``:
+    the tier the figure already draws."""
+    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    out = []
+    for t in tiers:
+        if exclude is not None and tier_name(t) == tier_name(exclude):
+            continue
+        for v in versions:
+            if tier_geometry(t) == "axisym" and not axisym_available(v):
+                continue
+            confs = [c for c in compare(t, root, physics_version=v)["configs"]
+                     if select(c) and (c["ours_v_grow"] is not None
+                                       or c["ours_v_frag"] is not None)]
+            if confs:
+                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
+                                geometry=tier_geometry(t), physics_version=v, configs=confs))
+                break
+    return out
+
+
+def fit_table(res: dict) -> list[dict]:
+    """The power-law fits of a ``compare`` result beside the paper's fit table (fits.csv),
+    as display rows: v_th = eta R_p^sigma from the thresholds (r) and the largest-fragment
+    fits (m), ours and the paper's, each with its uncertainty."""
+    with open(PUBLISHED / "fits.csv") as f:
+        paper = {float(r["phi"]): r for r in csv.DictReader(f)}
+
+    def pm(v, e, digits):
+        return "—" if v is None else f"{v:.{digits}f} ± {abs(e):.{digits}f}"
+    rows = []
+    for fit in res["fits"]:
+        p = paper.get(fit["phi"], {})
+        row = {"φ": f"{fit['phi']:.0%}", "thresholds": fit["n"]}
+        for q, digits in (("eta_r", 1), ("sigma_r", 2), ("eta_m", 1), ("sigma_m", 2)):
+            row[f"{q} ours"] = pm(fit.get(q), fit.get(f"{q}_err") or 0.0, digits)
+            row[f"{q} paper"] = (pm(float(p[q]), float(p[f"{q}_err"]), digits) if p else "—")
+        rows.append(row)
+    return rows

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 import csv
 
+from ..naming import record_stem, scenario_name
+
 
 #: The paper's tables ship inside the package (found from an installed package too).
 PUBLISHED = Path(__file__).resolve().parents[1] / "published"
@@ -36,11 +38,9 @@ class Scenario:
 
     @property
     def name(self) -> str:
-        from ..simulation import scenario_name
         return scenario_name(asdict(self))
 
     def stem(self, spacing: float) -> str:
-        from ..simulation import record_stem
         return record_stem(dict(asdict(self), spacing=spacing))
 
 

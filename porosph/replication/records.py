@@ -159,6 +159,8 @@ def record_row(rec: dict) -> dict:
                 t_stop=rec["t_stop"], stop_reason=rec["stop_reason"])
 
 
-def snapshot_path(sc: Scenario, tier: str, root: Path | None = None) -> Path:
-    return (root or SNAPSHOTS) / tier_name(tier) / f"p{PHYSICS_VERSION}" / (
+def snapshot_path(sc: Scenario, tier: str, root: Path | None = None,
+                  physics_version: int | None = None) -> Path:
+    """Where the render snapshots of a scenario at a tier (and physics version) live."""
+    return (root or SNAPSHOTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}" / (
         sc.stem(tier_spacing(tier)) + ".h5")

@@ -14,6 +14,8 @@ import numpy as np
 from .. import checks
 from .. import io
 from ..physics import PHYSICS_VERSION, FROZEN as PHYSICS_VERSIONS, check_version
+from ..physics import frozen_material, frozen_settings
+from ..solver import solver_class
 from .tiers import tier_geometry, tier_name, tier_spacing
 from .published import Bracket, Scenario, published_brackets
 from .records import (UNFINISHED, load_records, record_dir, record_lock, record_path,
@@ -74,7 +76,6 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
 
 def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, material,
                     checkpoint, stop_after_steps, version) -> dict:
-    from ..physics import frozen_material, frozen_settings
     from ..simulation import DECIDING_STOPS, run_collision
     if path.exists():  # finished while this caller waited for the lock
         try:
@@ -266,7 +267,7 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     if root is not None:
         checks.writable_dir("root", root)
     version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
-    checkpoint = checkpoint and tier_geometry(tier) == "3d"
+    checkpoint = checkpoint and solver_class(tier_geometry(tier)).checkpointable
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
     hi = b.v_frag if b.v_frag is not None else min(lo * 1.5, max(v_max, lo))
@@ -301,14 +302,28 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
 
 
 def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
-                 simulate: bool = True) -> Path | None:
+                 simulate: bool = True, physics_version: int | None = None) -> Path | None:
     """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
-    renders; reuses an existing file, or returns None when it is missing and ``simulate``
-    is False."""
+    renders, with the frozen setting of ``physics_version`` (default PHYSICS_VERSION);
+    reuses an existing file, or returns None when it is missing and ``simulate`` is False."""
     from ..simulation import run_collision
-    path = snapshot_path(sc, tier, root)
+    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    path = snapshot_path(sc, tier, root, version)
     if path.exists():
         return path
+    if not simulate:
+        return None
+    tmp = path.with_name(path.stem + ".partial.h5")
+    rec = run_collision(scene_of(sc, tier), settings=frozen_settings(version),
+                        material=frozen_material(version), t_end=t_end,
+                        stop_on_fragmentation=False, snapshot_path=tmp, progress=False)
+    rec["physics_version"] = version
+    io.write_json_atomic(path.with_suffix(".json"),
+                         {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
+    os.replace(tmp, path)
+    tmp.with_suffix(".xdmf").unlink(missing_ok=True)
+    io.reindex_snapshot(path)
+    return path
     if not simulate:
         return None
     tmp = path.with_name(path.stem + ".partial.h5")

@@ -2,8 +2,7 @@
 axisymmetric fast mode and quarter symmetry."""
 from __future__ import annotations
 
-
-
+from ..scenes import GEOMETRIES as _SCENE_GEOMETRIES
 
 PAPER_SPACING_MM = 2.6
 
@@ -19,7 +18,8 @@ TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
 TIER_ALIASES = {"ci": "x4", "book": "x2", "paper": "x1", "axisym": "a1"}
 
 
-GEOMETRIES = {"3d": "x", "axisym": "a", "quarter": "q"}
+#: the tier-name prefix of each scene geometry (porosph.scenes.GEOMETRIES)
+GEOMETRIES = dict(zip(_SCENE_GEOMETRIES, ("x", "a", "q")))
 
 
 def tier_name(tier: str) -> str:

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import replication as rp
+from .. import replication as rp
+from ..physics import axisym_available
 
 # (phi, R_t, R_p): small and large projectiles, low and high phi, the reference case first.
 CONFIGS = ((0.35, 0.1, 0.06), (0.35, 0.1, 0.10), (0.15, 0.1, 0.04), (0.15, 0.1, 0.06),
@@ -34,13 +35,15 @@ def start_bracket(v_prev: float | None, shrink: float = 0.75) -> rp.Bracket | No
 
 
 def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
-                  root=None, progress: bool = False, checkpoint: bool = True) -> list[dict]:
+                  root=None, progress: bool = False, checkpoint: bool = True,
+                  physics_version: int | None = None) -> list[dict]:
     """Bisect ``config`` at each tier in order, each start taken from the previous answer.
-    Existing records are reused and 3-D runs are checkpointed (``checkpoint``), so a killed
-    ladder resumes where it stopped, inside the run it was in."""
+    Existing records (of ``physics_version``, default the pipeline's) are reused and 3-D runs
+    are checkpointed (``checkpoint``), so a killed ladder resumes where it stopped, inside the
+    run it was in."""
     out, v_prev = [], None
     for t in tiers:
-        have = rp.lattice_bracket(rp.load_records(t, root), config)
+        have = rp.lattice_bracket(rp.load_records(t, root, physics_version), config)
         if (have.kind == "bracket" and have.err <= tol + 1e-9) or have.kind == "inverted":
             res = dict(config=config, v_th=have.v_th, err=have.err, v_grow=have.v_grow,
                        v_frag=have.v_frag, runs=[], converged=True)
@@ -48,21 +51,23 @@ def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
             start = have if have.kind == "bracket" else start_bracket(v_prev)
             res = rp.bisect_threshold(config, t, tol=tol, root=root, bracket=start,
                                       threads=threads, progress=progress,
-                                      checkpoint=checkpoint)
+                                      checkpoint=checkpoint, physics_version=physics_version)
         res["tier"] = t
         out.append(res)
         v_prev = res["v_th"] if res["v_th"] is not None else v_prev
     return out
 
 
-def table(configs=CONFIGS, tiers=None, root=None) -> list[dict]:
-    """One row per (configuration, tier) with records: our bracket, its distance from the
-    published one, and what the records of that configuration cost."""
+def table(configs=CONFIGS, tiers=None, root=None,
+          physics_version: int | None = None) -> list[dict]:
+    """One row per (configuration, tier) with records (of ``physics_version``, default the
+    pipeline's): our bracket, its distance from the published one, and what the records of
+    that configuration cost."""
     tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
     pub = rp.published_brackets()
     rows = []
     for t in tiers:
-        recs = rp.load_records(t, root)
+        recs = rp.load_records(t, root, physics_version)
         for c in configs:
             mine = rp.lattice_records(recs, c)
             if not mine:
@@ -164,21 +169,36 @@ STAGES = (("x4", "x3"), ("a4", "a3", "a2", "a1.5"), ("x2",), ("a1",), ("x1.5",))
 
 
 def main(argv=None) -> int:
-    """``python -m porosph.pareto [--stages N]``: run the ladders of every configuration,
-    cheapest tiers first (a stage is finished for all configurations before the next)."""
+    """``python -m porosph.replication.pareto [--stages N]``: run the ladders of every
+    configuration, cheapest tiers first (a stage is finished for all configurations before
+    the next).  Axisymmetric stages are skipped for a physics version the fast mode cannot
+    run (porosph.physics.axisym_available)."""
     import argparse
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stages", type=int, default=len(STAGES), help=f"how many of {STAGES}")
     ap.add_argument("--tol", type=float, default=0.5)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--root", default=None, help="results root (data/results)")
+    ap.add_argument("--physics-version", type=int, default=None,
+                    help="frozen setting and records of this physics version")
+    ap.add_argument("--configs", default=None,
+                    help="comma-separated indices into CONFIGS (default: all)")
     a = ap.parse_args(argv)
+    configs = (CONFIGS if a.configs is None
+               else [CONFIGS[int(i)] for i in a.configs.split(",")])
     root = a.root and __import__("pathlib").Path(a.root)
+    version = rp.check_version(rp.PHYSICS_VERSION if a.physics_version is None
+                               else a.physics_version)
     for stage in STAGES[:a.stages]:
-        ladder = LADDERS[rp.tier_geometry(stage[0])]
+        geometry = rp.tier_geometry(stage[0])
+        if geometry == "axisym" and not axisym_available(version):
+            print(f"stage {stage}: skipped (physics v{version} has no axisymmetric form)")
+            continue
+        ladder = LADDERS[geometry]
         tiers = ladder[:ladder.index(stage[-1]) + 1]
-        for c in CONFIGS:
-            for res in bisect_ladder(c, tiers, tol=a.tol, threads=a.threads, root=root):
+        for c in configs:
+            for res in bisect_ladder(c, tiers, tol=a.tol, threads=a.threads, root=root,
+                                     physics_version=version):
                 if res["tier"] in stage:
                     print(config_name(c), res["tier"], res["v_th"], res["err"], len(res["runs"]),
                           flush=True)

@@ -1,0 +1,265 @@
+"""Queries behind the study chapters (performance, stability): tables built from records,
+benchmark files and study records, so that the notebooks only call and plot.
+
+Every function returns plain rows (lists of dicts) or None where its data are not recorded.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ..stop_rules import DecisionRule
+from .ci import validate_early_stop
+from .published import published_brackets, published_runs
+from .records import data_root, lattice_bracket, load_records
+from .tiers import PAPER_SPACING_MM, TIERS
+
+
+def read_data(*parts: str) -> dict | None:
+    """A JSON file under the data root (e.g. ``read_data('benchmarks', 'step_profile.json')``),
+    or None if it is not there."""
+    path = data_root().joinpath(*parts)
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), DecisionRule())):
+    """Each growth-decision rule checked against every full-length run of ``tiers``
+    (replication.validate_early_stop): runs, decisions, false decisions, worst m1 change
+    and the wall time it saves."""
+    rows = []
+    for rule in rules:
+        s = validate_early_stop(tiers, rule=rule)["summary"]
+        rows.append(dict(kinetic_fraction=rule.kinetic_fraction, runs=s["runs"],
+                         growth_runs=s["growth_runs"], decided=s["decided"],
+                         false_decisions=s["false_decisions"],
+                         worst_m1_change=s["worst_m1_rel_change"],
+                         median_t_decided=s["median_t_decided"],
+                         wall_full_s=round(s["wall_s_full"]),
+                         wall_early_stop_s=round(s["wall_s_early_stop"]),
+                         speed_up=round(s["wall_s_full"] / max(s["wall_s_early_stop"], 1), 2),
+                         passed=s["passed"]))
+    return rows
+
+
+def early_stopped_counts(tiers) -> list[dict]:
+    """How many records of each tier stopped at a growth decision, per rule threshold."""
+    counts: dict = {}
+    for t in tiers:
+        for r in load_records(t).values():
+            if r.get("stop_reason") == "decided":
+                key = (t, r["decision_rule"]["kinetic_fraction"])
+                counts[key] = counts.get(key, 0) + 1
+    return [dict(tier=t, kinetic_fraction=k, records=n) for (t, k), n in sorted(counts.items())]
+
+
+def tier_costs(tiers, versions) -> list[dict]:
+    """Per tier, the records of the first of ``versions`` that has any: runs, particles and
+    the median and total wall time, median particle-updates per second."""
+    rows = []
+    for t in tiers:
+        for ver in versions:
+            ok = [r for r in load_records(t, physics_version=ver).values()
+                  if r.get("status") == "ok"]
+            if not ok:
+                continue
+            rows.append(dict(tier=t, physics_version=ver,
+                             spacing_mm=TIERS[t] * PAPER_SPACING_MM, runs=len(ok),
+                             particles_median=int(np.median([r["n_particles"] for r in ok])),
+                             wall_s_median=float(np.median([r["wall_s"] for r in ok])),
+                             wall_s_total=float(sum(r["wall_s"] for r in ok)),
+                             updates_per_s_median=float(np.median([r["updates_per_s"]
+                                                                   for r in ok]))))
+            break
+    return rows
+
+
+def benchmark_rows(name: str, drop=("provenance",)) -> list[dict] | None:
+    """The ``results`` rows of data/benchmarks/<name>.json (without the ``drop`` fields)."""
+    d = read_data("benchmarks", f"{name}.json")
+    if d is None:
+        return None
+    return [{k: v for k, v in r.items() if k not in drop} for r in d["results"]]
+
+
+def step_profile() -> list[dict] | None:
+    """The step profile (benchmarks/step_profile.py): cost per step and the shares of the
+    neighbour rebuild, the pair loop and the EOS commit, per build and tier."""
+    rows = benchmark_rows("step_profile", drop=())
+    if rows is None:
+        return None
+    out = []
+    for r in rows:
+        sh = r["shares"]
+        out.append(dict(build=r["label"], tier=r["tier"], particles=r["n"],
+                        threads=r["threads"], steps=r["steps"],
+                        rebuild_every=round(r["rebuild_every_steps"], 1),
+                        ms_per_step=r["ms_per_step"], updates_per_s=r["updates_per_s"],
+                        rebuild_share=sh.get("neighbour rebuild", 0.0),
+                        pair_loop_share=sh.get("pair loop (rates_half)", 0.0),
+                        eos_commit_share=sh.get("_commit", 0.0)))
+    return out
+
+
+def symmetry_speed() -> list[dict] | None:
+    """Wall time of the full, quarter and axisymmetric solvers per spacing
+    (benchmarks/symmetry_speed.py) and the speed-ups of the symmetric ones."""
+    rows = benchmark_rows("symmetry_speed")
+    if rows is None:
+        return None
+    walls: dict = {}
+    for r in rows:
+        walls.setdefault(r["spacing_mm"], {})[r["run"]] = r["wall_s"]
+    out = []
+    for dx, w in sorted(walls.items()):
+        row = dict(spacing_mm=dx, **w)
+        if "full, centred" in w and "quarter, centred" in w:
+            row["quarter_speedup"] = w["full, centred"] / w["quarter, centred"]
+        if "full, corner" in w and "axisymmetric" in w:
+            row["axisym_speedup_vs_corner"] = w["full, corner"] / w["axisymmetric"]
+        out.append(row)
+    return out
+
+
+def centred_lattice_shift(tier: str = "x4") -> list[dict]:
+    """Per configuration with centred-lattice records at ``tier``: its threshold beside the
+    corner lattice's, the shift and whether it stays inside the published half-width (the
+    condition for the quarter-symmetry shortcut)."""
+    recs = load_records(tier)
+    pub = published_brackets()
+    rows = []
+    for c in sorted({s.config for s in recs if s.anchor == "centred"}):
+        bc, bs = lattice_bracket(recs, c), lattice_bracket(recs, c, anchor="centred")
+        pb = pub[c]
+        shift = (bs.v_th - bc.v_th) if bs.v_th and bc.v_th else None
+        rows.append(dict(config=f"{c[1] * 100:g}cm-{c[2] * 100:g}cm-{c[0] * 100:g}%",
+                         published=pb.describe(),
+                         corner=bc.describe() if (bc.v_grow or bc.v_frag) else "",
+                         centred=bs.describe(), shift=shift, published_half_width=pb.err,
+                         shortcut_allowed=(abs(shift) <= pb.err)
+                         if shift is not None and pb.err else None))
+    return rows
+
+
+def stability_grid(name: str = "grid") -> dict | None:
+    """The stability grid data/stability/<name>.json (benchmarks/stability_grid.py)."""
+    return read_data("stability", f"{name}.json")
+
+
+def tensile_grid_comparison(frozen: str = "grid_as0", other: str = "grid_as0.3",
+                            cols=("paired_fraction", "min_pair_ratio", "energy_error",
+                                  "dt_ratio", "wall_s")) -> list[dict] | None:
+    """The stability grid without and with artificial stress, row by row (phi, v, R_p)."""
+    a, b = stability_grid(frozen), stability_grid(other)
+    if a is None or b is None:
+        return None
+    key = ("phi", "v", "R_p")
+    other_rows = {tuple(r[k] for k in key): r for r in b["runs"]}
+    rows = []
+    for r in a["runs"]:
+        o = other_rows.get(tuple(r[k] for k in key))
+        if o is None:
+            continue
+        row = {k: r[k] for k in key}
+        row.update({f"{c}_frozen": r[c] for c in cols})
+        row.update({f"{c}_{other.split('_', 1)[-1]}": o[c] for c in cols})
+        row["wall_ratio"] = o["wall_s"] / r["wall_s"] if r["wall_s"] else None
+        rows.append(row)
+    return rows
+
+
+def energy_drift(tiers, limit: float = 0.01):
+    """Energy error of every record per tier (full 1 s runs and all runs) and the runs above
+    ``limit`` x E_init.  Returns (per-tier rows, worst runs)."""
+    drift, worst = [], []
+    for t in tiers:
+        recs = {s: r for s, r in load_records(t).items() if r.get("status") == "ok"}
+        full = [r["energy_error"] for r in recs.values() if r.get("stop_reason") == "t_end"]
+        allr = [r["energy_error"] for r in recs.values()]
+        if not allr:
+            continue
+        drift.append(dict(tier=t, full_1s_runs=len(full),
+                          median_1s=float(np.median(full)) if full else None,
+                          max_1s=float(np.max(full)) if full else None,
+                          runs=len(allr), median_all=float(np.median(allr)),
+                          max_all=float(np.max(allr)),
+                          above_limit=int(sum(e > limit for e in allr))))
+        worst += [dict(tier=t, scenario=s.name, energy_error=r["energy_error"],
+                       stop=r["stop_reason"], t_stop=r["t_stop"])
+                  for s, r in recs.items() if r["energy_error"] > limit]
+    return drift, worst
+
+
+def study_beside_frozen(study: str, tier: str = "x4") -> list[dict] | None:
+    """Records of a numerical study (data/study/<study>) beside the frozen setting's records
+    of the same scenarios and the paper's outcome (None if the study has no records)."""
+    study_recs = load_records(tier, root=data_root() / "study" / study)
+    if not study_recs:
+        return None
+    base = load_records(tier)
+    pub = {r["scenario"]: r["growth"] for r in published_runs()}
+
+    def says(r):
+        return f"{'growth' if r['growth'] else 'no growth'} ({r['m1'] / r['m_t']:.2f})"
+
+    rows = []
+    for s, r in sorted(study_recs.items(), key=lambda t: (t[0].config, t[0].v)):
+        if r.get("status") != "ok":
+            rows.append(dict(scenario=s.name, status=r.get("status")))
+            continue
+        b0 = base.get(s)
+        rows.append(dict(scenario=s.name,
+                         paper={True: "growth", False: "no growth"}.get(pub.get(s), "—"),
+                         frozen="—" if b0 is None else says(b0), study=says(r),
+                         wall_s=r["wall_s"]))
+    return rows
+
+
+def study_bracket(study: str, config, tier: str = "x4") -> dict:
+    """A configuration's bracket under a numerical study, the frozen setting and the paper."""
+    study_recs = load_records(tier, root=data_root() / "study" / study)
+    return dict(study=lattice_bracket(study_recs, config).describe(),
+                frozen=lattice_bracket(load_records(tier), config).describe(),
+                paper=published_brackets()[config].describe())
+
+
+def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
+                          versions=(2, 3)) -> list[dict]:
+    """One row per (configuration, tier) with records of any of ``versions``: the paper's
+    bracket and ours under each version ("—" where that version has no run there), and
+    |v_th - paper| where both sides are bracketed."""
+    pub = published_brackets()
+    recs = {(t, v): load_records(t, physics_version=v) for t in tiers for v in versions}
+    rows = []
+    for c in configs:
+        for t in tiers:
+            b = {v: lattice_bracket(recs[t, v], c) for v in versions}
+            if all(x.kind == "none" for x in b.values()):
+                continue
+            row = dict(configuration=f"{c[1] * 100:g}cm-{c[2] * 100:g}cm-{c[0]:.0%}",
+                       tier=t, spacing_mm=TIERS[t] * PAPER_SPACING_MM,
+                       paper=pub[c].describe())
+            for v, x in b.items():
+                row[f"v{v}"] = x.describe() if x.kind != "none" else "—"
+                row[f"|Δv_th| v{v}"] = (abs(x.v_th - pub[c].v_th)
+                                        if x.kind == "bracket" and pub[c].v_th else None)
+            rows.append(row)
+    return rows
+
+
+#: tiers searched for a record, finest first (3-D, then the fast mode at 2.6 mm)
+FINEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4", "a1")
+
+
+def fragmenting_record(sc, tiers=FINEST_FIRST, versions=None):
+    """The finest-tier record of scenario ``sc`` that fragments (no growth), as
+    (tier, physics version, record), or (None, None, None) when none does: a fragment
+    histogram of a run that grew is one bar at the target's filling factor."""
+    from ..physics import PHYSICS_VERSION
+    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    for t in tiers:
+        for v in versions:
+            r = load_records(t, physics_version=v).get(sc)
+            if r is not None and r.get("status") == "ok" and r.get("growth") is False:
+                return t, v, r
+    return None, None, None
