@@ -2,6 +2,7 @@ format: jb-book
 root: intro
 chapters:
   - file: chapters/verdict
+  - file: methods
   - file: chapters/material_model
   - file: chapters/projectile_size
   - file: chapters/target_size
@@ -14,3 +15,4 @@ chapters:
   - file: chapters/fast_mode
   - file: chapters/pareto
   - file: chapters/summary
+  - file: what_we_tried
