@@ -47,20 +47,42 @@ def _bracket(ax, x, v_grow, v_frag, color, marker, filled, label):
                     color=color, mfc=face, label=label)
 
 
+def group_label(field: str, value) -> str:
+    """Legend text of a configuration field: 'φ = 35 %', 'R_p = 6 cm', 'R_t = 10 cm'."""
+    if field == "phi":
+        return f"φ = {value * 100:g} %"
+    if field.endswith("_cm"):
+        return f"{field[:-3]} = {value:g} cm"
+    return f"{field} = {value:g}"
+
+
+#: marker of each finer tier's series in the threshold figures (the ci tier keeps the
+#: paper's marker of its group, open)
+TIER_MARKERS = {"x4": "o", "x3": "v", "x2": "D", "x1.5": "P", "x1": "*", "a1": "X"}
+
+
 def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None,
-                      xlabel=None, offset=0.08):
+                      xlabel=None, offset=0.08, series=(), tier_label=None, styles=None):
     """Threshold velocities against ``x`` for the configurations of :func:`compare`: the
-    published bracket (filled) beside ours (open, shifted by ``offset`` in x)."""
-    fig, ax = _axes(ax)
+    published bracket (filled, the paper's marker of each group) beside ours (open, shifted
+    by ``offset`` in x).  ``series`` (replication.tier_series): ours at further tiers, one
+    marker per tier (TIER_MARKERS), each shifted a further 0.6 ``offset``; ``tier_label``
+    names the tier of ``configs`` in the legend (below the axes); ``styles``: {group key:
+    (colour, marker)} where the paper's figure fixes them."""
+    fig, ax = _axes(ax, figsize=(8, 5.2))
     rows = [c for c in configs if select is None or select(c)]
     # descending, so that phi = 35, 25, 15 % get black squares, red triangles, blue circles
     # as in the paper
     keys = sorted({tuple(c[g] for g in groups) for c in rows}, reverse=True)
     colors = ["k", "tab:red", "tab:blue", "tab:green", "tab:purple", "tab:orange"]
     markers = ["s", "^", "o", "D", "v", "P"]
-    for k, key in enumerate(keys):
-        col, mk = colors[k % len(colors)], markers[k % len(markers)]
-        name = ", ".join(f"{g}={v:g}" for g, v in zip(groups, key))
+    style = {key: (colors[k % len(colors)], markers[k % len(markers)])
+             for k, key in enumerate(keys)}
+    style.update({k: v for k, v in (styles or {}).items() if k in style})
+    ours_name = f"porosph {tier_label}" if tier_label else "porosph"
+    for key in keys:
+        col, mk = style[key]
+        name = ", ".join(group_label(g, v) for g, v in zip(groups, key))
         first_p, first_o = True, True
         for c in rows:
             if tuple(c[g] for g in groups) != key:
@@ -70,11 +92,26 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
             first_p = False
             if c["ours_v_grow"] is not None or c["ours_v_frag"] is not None:
                 _bracket(ax, c[x] + offset, c["ours_v_grow"], c["ours_v_frag"], col, mk,
-                         False, f"porosph {name}" if first_o else None)
+                         False, f"{ours_name} {name}" if first_o else None)
                 first_o = False
+    for k, s in enumerate(series):
+        mk = TIER_MARKERS.get(s["tier"], "h")
+        label = f"porosph {s['tier']} ({s['spacing_mm']:.1f} mm, v{s['physics_version']})"
+        first = True
+        for c in s["configs"]:
+            key = tuple(c[g] for g in groups)
+            if key not in style or (select is not None and not select(c)):
+                continue
+            _bracket(ax, c[x] + offset * (1 + 0.6 * (k + 1)), c["ours_v_grow"], c["ours_v_frag"],
+                     style[key][0], mk, False, None)
+            if first:  # one legend entry per tier, in grey
+                ax.plot([], [], mk, color="0.4", mfc="white", label=label)
+                first = False
     ax.set_xlabel(xlabel or x)
     ax.set_ylabel("threshold velocity v_th [m/s]")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=9, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.13),
+              frameon=False)
+    fig.tight_layout()
     return fig
 
 

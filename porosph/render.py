@@ -24,11 +24,15 @@ def _pyvista():
 
 def render_snapshot(path, out_png, name=-1, cut: bool = True, clim=(0.15, 0.6),
                     window_size=(900, 600), point_size: float | None = None,
-                    cmap: str = "viridis", title: str | None = None) -> Path:
+                    cmap: str = "viridis", title: str | None = None,
+                    half_height: float | None = None, scalar_bar: bool = True) -> dict:
     """Render one snapshot of ``path`` (HDF5 written by io.SnapshotWriter) to ``out_png``.
 
     Particles coloured by filling factor phi; with ``cut`` only the half y <= 0 is drawn and
-    viewed from +y, so the cut face through the collision axis (z) shows the interior."""
+    viewed from +y, so the cut face through the collision axis (z) shows the interior.
+    ``half_height`` [m]: half the height of the view (parallel projection), so several
+    renders share one scale; default: the snapshot's own extent.  Returns dict(path, time
+    [s], half_height [m], window_size)."""
     pv = _pyvista()
     cloud = io.load_snapshot(path, name)
     if cut:
@@ -37,44 +41,69 @@ def render_snapshot(path, out_png, name=-1, cut: bool = True, clim=(0.15, 0.6),
     d = io.read_snapshot(path, name)
     pts = d["position"]
     extent = float(np.ptp(pts, axis=0).max())
+    half = float(half_height or 0.55 * extent)
     from scipy.spatial import cKDTree
     spacing = float(np.median(cKDTree(pts).query(pts, k=2)[0][:, 1])) if len(pts) > 1 else 1.0
     pl = pv.Plotter(off_screen=True, window_size=list(window_size))
     pl.set_background("white")
     pl.add_points(cloud, scalars="phi", cmap=cmap, clim=list(clim),
                   render_points_as_spheres=True,
-                  point_size=point_size or max(2.0, 0.9 * window_size[1] * spacing / extent),
+                  point_size=point_size or max(2.0, 0.45 * window_size[1] * spacing / half),
+                  show_scalar_bar=scalar_bar,
                   scalar_bar_args=dict(title="filling factor", color="black", vertical=True))
     c = pts.mean(axis=0)
     pl.camera_position = [(c[0], c[1] + 3.0 * extent, c[2]), tuple(c), (1.0, 0.0, 0.0)]
     pl.camera.parallel_projection = True
     pl.reset_camera()
+    pl.camera.parallel_scale = half
     if title:
         pl.add_text(title, font_size=10, color="black")
     out = Path(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
     pl.screenshot(str(out))
     pl.close()
-    return out
+    return dict(path=out, time=d["time"], half_height=half, window_size=tuple(window_size))
 
 
-def panels_figure(paths, titles, name=-1, **kw):
-    """Render several snapshot files side by side into one matplotlib Figure (missing files,
-    given as None, are drawn as an empty panel saying so)."""
+def snapshot_extent(path, name=-1) -> float:
+    """Largest extent [m] of a snapshot's particle positions."""
+    return float(np.ptp(io.read_snapshot(path, name)["position"], axis=0).max())
+
+
+def panels_figure(paths, titles, name=-1, clim=(0.15, 0.6), cmap="viridis",
+                  bar_cm: float = 5.0, **kw):
+    """Render several snapshot files side by side into one matplotlib Figure at one common
+    scale (the largest snapshot fills its panel), each with its time and a ``bar_cm`` scale
+    bar, and one colour bar of the filling factor for all panels.  Missing files (None) are
+    drawn as an empty panel saying so."""
     import tempfile
 
+    import matplotlib as mpl
     import matplotlib.image as mpimg
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(paths), figsize=(4.2 * len(paths), 3.4))
+    have = [p for p in paths if p is not None]
+    half = 0.55 * max(snapshot_extent(p, name) for p in have) if have else None
+    fig, axes = plt.subplots(1, len(paths), figsize=(4.0 * len(paths) + 1.2, 3.6))
     axes = np.atleast_1d(axes)
     with tempfile.TemporaryDirectory() as tmp:
         for k, (ax, path, title) in enumerate(zip(axes, paths, titles)):
             ax.set_axis_off()
-            ax.set_title(title, fontsize=9)
+            ax.set_title(title, fontsize=10)
             if path is None:
                 ax.text(0.5, 0.5, "no snapshot at this tier", ha="center", va="center")
                 continue
-            out = render_snapshot(path, Path(tmp) / f"{k}.png", name=name, **kw)
-            ax.imshow(mpimg.imread(out))
-    fig.tight_layout()
+            r = render_snapshot(path, Path(tmp) / f"{k}.png", name=name, clim=clim, cmap=cmap,
+                                half_height=half, scalar_bar=False, **kw)
+            img = mpimg.imread(r["path"])
+            ax.imshow(img)
+            h_px, w_px = img.shape[:2]
+            bar_px = bar_cm / 100.0 / (2.0 * r["half_height"]) * h_px
+            x0, y0 = 0.06 * w_px, 0.93 * h_px
+            ax.plot([x0, x0 + bar_px], [y0, y0], color="k", lw=2.5)
+            ax.text(x0 + 0.5 * bar_px, y0 - 0.03 * h_px, f"{bar_cm:g} cm", ha="center",
+                    va="bottom", fontsize=9)
+            ax.text(0.97 * w_px, 0.06 * h_px, f"t = {r['time']:.3f} s", ha="right", va="top",
+                    fontsize=9)
+    sm = mpl.cm.ScalarMappable(norm=mpl.colors.Normalize(*clim), cmap=cmap)
+    fig.colorbar(sm, ax=list(axes), fraction=0.025, pad=0.02, label="filling factor φ")
     return fig
