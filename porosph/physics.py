@@ -14,16 +14,17 @@ alter an outcome is a new version (records of the old one are kept beside it).
   (no pair closes more than 0.3 h in a step before contact).  3-D solvers only: the
   axisymmetric solver has no corrected form.
 
-``PHYSICS_VERSION`` is the version the pipeline uses unless told otherwise; it moves to v3
-once the book's tiers have v3 records.
+``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
+axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):
+``default_version(geometry)``.
 """
 from __future__ import annotations
 
 from .integrator import NumericalSettings
 from .material import MaterialVariant
 
-#: The default version of sweeps, comparisons, the CI check and the book.
-PHYSICS_VERSION = 2
+#: The default version of sweeps, comparisons and the book (3-D; see default_version).
+PHYSICS_VERSION = 3
 
 FROZEN = {
     2: dict(settings={}, material={}),
@@ -54,3 +55,17 @@ def frozen_material(version: int | None = None, **overrides) -> MaterialVariant:
 def axisym_available(version: int) -> bool:
     """Whether the axisymmetric fast mode can run a version (no gradient correction)."""
     return not frozen_settings(version).gradient_correction
+
+
+def runs_in(version: int, geometry: str) -> bool:
+    """Whether a version has a form in a geometry's solver (the axisymmetric one has no
+    gradient correction)."""
+    return geometry != "axisym" or axisym_available(version)
+
+
+def default_version(geometry: str = "3d") -> int:
+    """The version a geometry's runs and records use unless told otherwise: PHYSICS_VERSION,
+    or, for the axisymmetric fast mode where it has no form, the newest version it runs."""
+    if runs_in(PHYSICS_VERSION, geometry):
+        return PHYSICS_VERSION
+    return max(v for v in FROZEN if runs_in(v, geometry))

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from porosph import replication as rp
+from porosph.physics import default_version
 
 SMALL = [rp.Scenario(0.35, 0.04, 0.02, v) for v in (1.0, 30.0)]
 
@@ -47,13 +48,16 @@ def test_axisym_tier_records_and_geometry_agreement(tmp_path):
     directories, scenes of the right geometry, outcomes compared scenario by scenario."""
     recs_a = rp.sweep(SMALL, "a4", root=tmp_path, workers=1, threads=1, progress=False)
     assert all(r["params"]["geometry"] == "axisym" for r in recs_a.values())
-    assert rp.record_dir("a4", tmp_path).name == f"p{rp.PHYSICS_VERSION}"
+    # the fast mode keeps the newest version it can run (no corrected form for v3)
+    assert rp.record_dir("a4", tmp_path).name == f"p{default_version('axisym')}"
+    assert rp.record_dir("x4", tmp_path).name == f"p{rp.PHYSICS_VERSION}"
     assert rp.record_dir("a4", tmp_path).parent.name == "a4"
-    rp.sweep(SMALL, "x4", root=tmp_path, workers=1, threads=1, progress=False)
+    rp.sweep(SMALL, "x4", root=tmp_path, workers=1, threads=1, progress=False,
+             physics_version=default_version("axisym"))
     g = rp.geometry_agreement("a4", "x4", root=tmp_path)
     assert g["summary"]["rows"] == 2 and g["summary"]["agree"] == 2
-    assert recs_a[SMALL[0]]["n_particles"] < rp.load_records("x4", tmp_path)[SMALL[0]][
-        "n_particles"] / 3
+    assert recs_a[SMALL[0]]["n_particles"] < rp.load_records(
+        "x4", tmp_path, default_version("axisym"))[SMALL[0]]["n_particles"] / 3
 
 
 def test_sweep_writes_atomic_records_and_skips_finished(tmp_path):

@@ -55,3 +55,18 @@ def test_benchmark_rows_drop_provenance(data):
     write(data / "benchmarks" / "pysph_ratio.json",
           dict(results=[dict(n=8, ratio_per_step=10.0, provenance=dict(host="x"))]))
     assert studies.benchmark_rows("pysph_ratio") == [dict(n=8, ratio_per_step=10.0)]
+
+
+def test_dt_limit_summary_from_a_run(tmp_path):
+    """A short recorded collision: every check names its limit, the shares add up to one,
+    and the limiting particle is at least as stiff as the starting material."""
+    from porosph import replication as rp
+    sc = rp.Scenario(0.35, 0.04, 0.02, 5.0)
+    rec = rp.run_scenario(sc, "x4", root=tmp_path, threads=1, max_wall_s=120)
+    assert rec["status"] == "ok"
+    rows = studies.dt_limit_summary(("x4",), root=tmp_path)
+    assert len(rows) == 1 and rows[0]["runs"] == 1
+    shares = [v for k, v in rows[0].items() if k.startswith("limited_by_")]
+    assert sum(shares) == pytest.approx(1.0)
+    assert rows[0]["checks"] == len(rec["history"]["t"])
+    assert rows[0]["sound_speed_ratio_median"] >= 0.99

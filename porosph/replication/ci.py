@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import io
 from ..physics import PHYSICS_VERSION, check_version
-from .tiers import tier_name
+from .tiers import tier_name, tier_version
 from .published import Scenario, bracketing_scenarios
 from .records import load_records
 from .runs import sweep
@@ -19,16 +19,14 @@ from .comparison import outcome_agreement
 
 
 def baseline_name(tier: str, physics_version: int) -> str:
-    """File name of a tier's CI baseline: x4.json for the default version, else
-    x4-p<version>.json."""
-    t = tier_name(tier)
-    return f"{t}.json" if physics_version == PHYSICS_VERSION else f"{t}-p{physics_version}.json"
+    """File name of a tier's CI baseline of one physics version: x4-p<version>.json."""
+    return f"{tier_name(tier)}-p{check_version(physics_version)}.json"
 
 
 def make_baseline(tier: str, scenarios, root: Path | None = None,
                   physics_version: int | None = None) -> dict:
     """Baseline from the committed records of ``scenarios`` at ``tier`` (what we measured)."""
-    physics_version = physics_version or PHYSICS_VERSION  # reading: any version's records
+    physics_version = tier_version(tier, physics_version)  # reading: any version's records
     recs = load_records(tier, root, physics_version)
     missing = [s.name for s in scenarios if s not in recs]
     if missing:
@@ -47,7 +45,7 @@ def decision_of(rec: dict, rule=None):
     a full-length record, replayed from its history; the wall pro rata of simulated time
     (steps cost about the same).  None when the rule never decides or the record cannot
     tell (early-stopped, or older than the tight-link history)."""
-    from ..simulation import DecisionRule
+    from ..stop_rules import DecisionRule
     h = rec.get("history", {})
     if rec.get("early_stop", True) or "m1_tight" not in h:
         return None
@@ -66,17 +64,20 @@ def expected_wall(rec: dict) -> float:
 
 
 def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
-                        mass_tol: float = 0.01, rule=None) -> dict:
+                        mass_tol: float = 0.01, rule=None,
+                        physics_version: int | None = None) -> dict:
     """Check a growth-decision rule (default: simulation.DecisionRule()) against every
     full-length run of the given tiers, after the fact from each record's history: the
     rule must never decide in a run that later fragments, and m1 at the decision must be
     within ``mass_tol`` of m1 at the end.  Returns per-run rows and a summary (runs,
-    decided, false decisions, worst mass change, wall time saved)."""
-    from ..simulation import DecisionRule
+    decided, false decisions, worst mass change, wall time saved).  ``physics_version``:
+    whose records (default: each tier's)."""
+    from ..stop_rules import DecisionRule
     rule = rule or DecisionRule()
     rows = []
     for tier in ([tiers] if isinstance(tiers, str) else tiers):
-        for sc, r in sorted(load_records(tier, root).items(), key=lambda t: t[0].name):
+        recs = load_records(tier, root, physics_version)
+        for sc, r in sorted(recs.items(), key=lambda t: t[0].name):
             if (r.get("status") != "ok" or r.get("early_stop", True)
                     or "m1_tight" not in r.get("history", {})):
                 continue

@@ -11,8 +11,9 @@ import os
 import numpy as np
 
 from .. import io
-from ..physics import PHYSICS_VERSION, axisym_available
-from .tiers import PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing
+from ..physics import PHYSICS_VERSION, runs_in
+from .tiers import (PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing,
+                    tier_version)
 from .published import PUBLISHED, published_brackets, published_runs
 from .records import lattice_bracket, load_records
 
@@ -41,7 +42,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     configs.csv and fits.csv under ``out_dir`` when given."""
     tier = tier_name(tier)
     rows = published_runs()
-    physics_version = physics_version or PHYSICS_VERSION  # reading: any version's records
+    physics_version = tier_version(tier, physics_version)  # reading: any version's records
     recs = load_records(tier, root, physics_version)
     pub_b = published_brackets(rows)
     row_out = []
@@ -238,11 +239,14 @@ def outcome_agreement(recs: dict, rows=None) -> dict:
                 outcomes={s.name: g for s, g in sorted(ok.items(), key=lambda t: t[0].name)})
 
 
-def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None) -> dict:
+def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None,
+                       physics_version: int | None = None) -> dict:
     """Validate one tier against another (the axisymmetric against the 3-D one at the same
-    spacing): outcome of every scenario simulated in both, largest-fragment masses, and the
-    thresholds of configurations bracketed in both.  Returns dict(rows, configs, summary)."""
-    ra, rb = load_records(tier_a, root), load_records(tier_b, root)
+    spacing), both under one physics version (default: ``tier_a``'s): outcome of every
+    scenario simulated in both, largest-fragment masses, and the thresholds of
+    configurations bracketed in both.  Returns dict(rows, configs, summary)."""
+    version = tier_version(tier_a, physics_version)
+    ra, rb = load_records(tier_a, root, version), load_records(tier_b, root, version)
     rows = []
     for sc in sorted(set(ra) & set(rb), key=lambda s: (s.config, s.v)):
         a, b = ra[sc], rb[sc]
@@ -307,7 +311,7 @@ def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
         if exclude is not None and tier_name(t) == tier_name(exclude):
             continue
         for v in versions:
-            if tier_geometry(t) == "axisym" and not axisym_available(v):
+            if not runs_in(v, tier_geometry(t)):
                 continue
             confs = [c for c in compare(t, root, physics_version=v)["configs"]
                      if select(c) and (c["ours_v_grow"] is not None

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import replication as rp
-from ..physics import axisym_available
+from ..physics import runs_in
 
 # (phi, R_t, R_p): small and large projectiles, low and high phi, the reference case first.
 CONFIGS = ((0.35, 0.1, 0.06), (0.35, 0.1, 0.10), (0.15, 0.1, 0.04), (0.15, 0.1, 0.06),
@@ -135,14 +135,16 @@ def shared_comparison(rows, ladder=LADDERS["3d"]) -> list[dict]:
     return out
 
 
-def tier_agreement(tiers=None, root=None) -> list[dict]:
-    """Outcome agreement with the tables of every table row simulated at each tier, and the
-    median wall time of those runs (the other axis of the front)."""
+def tier_agreement(tiers=None, root=None, physics_version: int | None = None) -> list[dict]:
+    """Outcome agreement with the tables of every table row simulated at each tier (records
+    of ``physics_version``, default each tier's), and the median wall time of those runs
+    (the other axis of the front)."""
     tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
     table_rows = {r["scenario"] for r in rp.published_runs()}
     out = []
     for t in tiers:
-        recs = {s: r for s, r in rp.load_records(t, root).items() if s in table_rows}
+        recs = {s: r for s, r in rp.load_records(t, root, physics_version).items()
+                if s in table_rows}
         if not recs:
             continue
         a = rp.outcome_agreement(recs)
@@ -171,8 +173,9 @@ STAGES = (("x4", "x3"), ("a4", "a3", "a2", "a1.5"), ("x2",), ("a1",), ("x1.5",))
 def main(argv=None) -> int:
     """``python -m porosph.replication.pareto [--stages N]``: run the ladders of every
     configuration, cheapest tiers first (a stage is finished for all configurations before
-    the next).  Axisymmetric stages are skipped for a physics version the fast mode cannot
-    run (porosph.physics.axisym_available)."""
+    the next).  Each tier runs its geometry's default physics version unless
+    ``--physics-version`` names one; axisymmetric stages are skipped for a version the fast
+    mode cannot run (porosph.physics.runs_in)."""
     import argparse
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stages", type=int, default=len(STAGES), help=f"how many of {STAGES}")
@@ -187,11 +190,10 @@ def main(argv=None) -> int:
     configs = (CONFIGS if a.configs is None
                else [CONFIGS[int(i)] for i in a.configs.split(",")])
     root = a.root and __import__("pathlib").Path(a.root)
-    version = rp.check_version(rp.PHYSICS_VERSION if a.physics_version is None
-                               else a.physics_version)
+    version = None if a.physics_version is None else rp.check_version(a.physics_version)
     for stage in STAGES[:a.stages]:
         geometry = rp.tier_geometry(stage[0])
-        if geometry == "axisym" and not axisym_available(version):
+        if version is not None and not runs_in(version, geometry):
             print(f"stage {stage}: skipped (physics v{version} has no axisymmetric form)")
             continue
         ladder = LADDERS[geometry]

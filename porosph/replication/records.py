@@ -8,7 +8,7 @@ import os
 from .. import checks
 from .. import io
 from ..physics import PHYSICS_VERSION
-from .tiers import tier_name, tier_spacing
+from .tiers import tier_name, tier_spacing, tier_version
 from .published import Bracket, Scenario, bracket_of
 
 
@@ -33,6 +33,11 @@ RESULTS = data_root() / "results"
 UNFINISHED = data_root() / "study" / "unfinished"
 
 
+def study_root(name: str) -> Path:
+    """Records root of a numerical or hypothesis study (data/study/<name>)."""
+    return data_root() / "study" / name
+
+
 # ------------------------------------------------------------------------ CI check ---
 BASELINES = data_root() / "baselines"
 
@@ -46,7 +51,7 @@ def record_dir(tier: str, root: Path | str | None = None,
                physics_version: int | None = None) -> Path:
     """Records of a tier for one physics version (default: the code's) under ``root``
     (default data/results)."""
-    version = physics_version or PHYSICS_VERSION
+    version = tier_version(tier, physics_version)
     return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{version}"
 
 
@@ -162,5 +167,5 @@ def record_row(rec: dict) -> dict:
 def snapshot_path(sc: Scenario, tier: str, root: Path | None = None,
                   physics_version: int | None = None) -> Path:
     """Where the render snapshots of a scenario at a tier (and physics version) live."""
-    return (root or SNAPSHOTS) / tier_name(tier) / f"p{physics_version or PHYSICS_VERSION}" / (
+    return (root or SNAPSHOTS) / tier_name(tier) / f"p{tier_version(tier, physics_version)}" / (
         sc.stem(tier_spacing(tier)) + ".h5")

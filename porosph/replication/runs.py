@@ -16,7 +16,7 @@ from .. import io
 from ..physics import PHYSICS_VERSION, FROZEN as PHYSICS_VERSIONS, check_version
 from ..physics import frozen_material, frozen_settings
 from ..solver import solver_class
-from .tiers import tier_geometry, tier_name, tier_spacing
+from .tiers import tier_geometry, tier_name, tier_spacing, tier_version
 from .published import Bracket, Scenario, published_brackets
 from .records import (UNFINISHED, load_records, record_dir, record_lock, record_path,
                       record_problem, snapshot_path)
@@ -39,7 +39,7 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
                  physics_version: int | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
 
-    ``physics_version`` (default PHYSICS_VERSION): the frozen setting and material model it
+    ``physics_version`` (default: the tier geometry's, physics.default_version): the frozen setting and material model it
     runs with (porosph.physics) and the records directory p<version> it writes to.
 
     ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
@@ -53,16 +53,17 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     from ..integrator import set_threads
-    from ..physics import axisym_available
+    from ..physics import runs_in
     from ..simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
-    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
-    if tier_geometry(tier) == "axisym" and not axisym_available(version):
-        raise ValueError(f"physics_version={version} is not available in the axisymmetric "
+    version = tier_version(tier, physics_version)
+    geometry = tier_geometry(tier)
+    if not runs_in(version, geometry):
+        raise ValueError(f"physics_version={version} is not available in the {geometry} "
                          f"tier {tier_name(tier)} (gradient correction): valid there are "
-                         f"{[v for v in PHYSICS_VERSIONS if axisym_available(v)]}")
+                         f"{[v for v in PHYSICS_VERSIONS if runs_in(v, geometry)]}")
     if threads:
         set_threads(threads)
     path = record_path(sc, tier, root, version)
@@ -107,7 +108,7 @@ def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, mat
 
 
 def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
-                    out_root: Path | None = None) -> dict:
+                    out_root: Path | None = None, physics_version: int | None = None) -> dict:
     """Keep what a paused or stopped checkpointed run showed, as a committable record.
 
     A checkpoint (``<record>.ckpt.npz``, tens of MB at x1) dies with its machine; this writes
@@ -117,7 +118,8 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
     (positive: approaching), which says which way an undecided contact was heading."""
     from ..diagnostics import e_diss_max
     from ..particles import PROJECTILE, TARGET
-    ck = record_path(sc, tier, root).with_suffix(".ckpt.npz")
+    version = tier_version(tier, physics_version)
+    ck = record_path(sc, tier, root, version).with_suffix(".ckpt.npz")
     if not ck.exists():
         raise FileNotFoundError(f"no checkpoint of {sc.name} at tier {tier}: {ck}")
     with np.load(ck) as z:
@@ -139,12 +141,12 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
                quiet_since=loop["quiet_since"], decided=loop["decided"],
                provenance=loop["calls"][-1] if loop["calls"] else io.provenance(),
                m_t=m_t, m_p=m_p, E_init=float(e_diss_max(m_t, m_p, sc.v)),
-               scenario=asdict(sc), physics_version=PHYSICS_VERSION,
+               scenario=asdict(sc), physics_version=version,
                closing_speed_ms=closing,
                closing_speed_note="projectile centre of mass towards the target centre of "
                                   "mass, along the collision axis, at t_stop (positive: "
                                   "approaching)")
-    io.write_json_atomic(record_path(sc, tier, out_root or UNFINISHED), rec)
+    io.write_json_atomic(record_path(sc, tier, out_root or UNFINISHED, version), rec)
     return rec
 
 
@@ -183,7 +185,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
     from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
     tier = tier_name(tier)
-    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    version = tier_version(tier, physics_version)
     import numba
     ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
     if threads is not None:
@@ -266,7 +268,7 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
             checks.number(name, v, 0.0, V_MAX, lo_open=True, unit="m/s")
     if root is not None:
         checks.writable_dir("root", root)
-    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    version = tier_version(tier, physics_version)
     checkpoint = checkpoint and solver_class(tier_geometry(tier)).checkpointable
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
@@ -304,10 +306,10 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
 def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
                  simulate: bool = True, physics_version: int | None = None) -> Path | None:
     """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
-    renders, with the frozen setting of ``physics_version`` (default PHYSICS_VERSION);
+    renders, with the frozen setting of ``physics_version`` (default: the tier's);
     reuses an existing file, or returns None when it is missing and ``simulate`` is False."""
     from ..simulation import run_collision
-    version = check_version(PHYSICS_VERSION if physics_version is None else physics_version)
+    version = tier_version(tier, physics_version)
     path = snapshot_path(sc, tier, root, version)
     if path.exists():
         return path

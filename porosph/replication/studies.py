@@ -9,10 +9,11 @@ import json
 
 import numpy as np
 
+from ..material import bulk_modulus
 from ..stop_rules import DecisionRule
 from .ci import validate_early_stop
 from .published import published_brackets, published_runs
-from .records import data_root, lattice_bracket, load_records
+from .records import data_root, lattice_bracket, load_records, study_root
 from .tiers import PAPER_SPACING_MM, TIERS
 
 
@@ -23,13 +24,14 @@ def read_data(*parts: str) -> dict | None:
     return json.loads(path.read_text()) if path.exists() else None
 
 
-def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), DecisionRule())):
+def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), DecisionRule()),
+                     physics_version: int | None = None):
     """Each growth-decision rule checked against every full-length run of ``tiers``
     (replication.validate_early_stop): runs, decisions, false decisions, worst m1 change
     and the wall time it saves."""
     rows = []
     for rule in rules:
-        s = validate_early_stop(tiers, rule=rule)["summary"]
+        s = validate_early_stop(tiers, rule=rule, physics_version=physics_version)["summary"]
         rows.append(dict(kinetic_fraction=rule.kinetic_fraction, runs=s["runs"],
                          growth_runs=s["growth_runs"], decided=s["decided"],
                          false_decisions=s["false_decisions"],
@@ -42,11 +44,11 @@ def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), Decision
     return rows
 
 
-def early_stopped_counts(tiers) -> list[dict]:
+def early_stopped_counts(tiers, physics_version: int | None = None) -> list[dict]:
     """How many records of each tier stopped at a growth decision, per rule threshold."""
     counts: dict = {}
     for t in tiers:
-        for r in load_records(t).values():
+        for r in load_records(t, physics_version=physics_version).values():
             if r.get("stop_reason") == "decided":
                 key = (t, r["decision_rule"]["kinetic_fraction"])
                 counts[key] = counts.get(key, 0) + 1
@@ -193,7 +195,7 @@ def energy_drift(tiers, limit: float = 0.01):
 def study_beside_frozen(study: str, tier: str = "x4") -> list[dict] | None:
     """Records of a numerical study (data/study/<study>) beside the frozen setting's records
     of the same scenarios and the paper's outcome (None if the study has no records)."""
-    study_recs = load_records(tier, root=data_root() / "study" / study)
+    study_recs = load_records(tier, root=study_root(study))
     if not study_recs:
         return None
     base = load_records(tier)
@@ -217,7 +219,7 @@ def study_beside_frozen(study: str, tier: str = "x4") -> list[dict] | None:
 
 def study_bracket(study: str, config, tier: str = "x4") -> dict:
     """A configuration's bracket under a numerical study, the frozen setting and the paper."""
-    study_recs = load_records(tier, root=data_root() / "study" / study)
+    study_recs = load_records(tier, root=study_root(study))
     return dict(study=lattice_bracket(study_recs, config).describe(),
                 frozen=lattice_bracket(load_records(tier), config).describe(),
                 paper=published_brackets()[config].describe())
@@ -263,3 +265,46 @@ def fragmenting_record(sc, tiers=FINEST_FIRST, versions=None):
             if r is not None and r.get("status") == "ok" and r.get("growth") is False:
                 return t, v, r
     return None, None, None
+
+
+def dt_limit_summary(tiers=("x4", "x3", "x2"), physics_version: int | None = None,
+                     config=None, root=None) -> list[dict]:
+    """What sets the time step, from the records' per-check history (records that carry
+    it): per tier, the share of checks limited by the signal speed, the acceleration or the
+    approach bound, the median filling factor of the limiting particle and how often it is
+    elastic (regime 0), the median mass fraction above phi = 0.55, and the median ratio of
+    the limiting particle's elastic sound speed sqrt(K/rho) to the starting material's: the
+    most individual time steps could gain if the limiting particles were few.
+    ``config``: one (phi, R_t, R_p) only."""
+    rows = []
+    for t in tiers:
+        kinds, phis, elastic, f55, dts, steps, gain = {}, [], [], [], [], [], []
+        for sc, r in load_records(t, root, physics_version).items():
+            h = r.get("history", {})
+            if r.get("status") != "ok" or not h.get("dt_limit") or (
+                    config is not None and sc.config != tuple(config)):
+                continue
+            for k, phi, reg, f in zip(h["dt_limit"], h["dt_limit_phi"], h["dt_limit_regime"],
+                                      h["f_phi55"]):
+                if k is None:
+                    continue
+                kinds[k] = kinds.get(k, 0) + 1
+                if phi is not None:
+                    phis.append(phi)
+                    elastic.append(reg == 0)
+                    gain.append(float(np.sqrt(bulk_modulus(phi) / phi
+                                              / (bulk_modulus(sc.phi) / sc.phi))))
+                f55.append(f)
+            dts.append(r["t_stop"] / max(r["steps"], 1))
+            steps.append(r["steps"])
+        total = sum(kinds.values())
+        if not total:
+            continue
+        rows.append(dict(tier=t, runs=len(steps), checks=total,
+                         **{f"limited_by_{k}": v / total for k, v in sorted(kinds.items())},
+                         limiting_phi_median=float(np.median(phis)) if phis else None,
+                         limiting_elastic=float(np.mean(elastic)) if elastic else None,
+                         mass_above_055_median=float(np.median(f55)) if f55 else None,
+                         sound_speed_ratio_median=float(np.median(gain)) if gain else None,
+                         mean_dt_s=float(np.median(dts)), steps_median=float(np.median(steps))))
+    return rows

@@ -2,6 +2,7 @@
 axisymmetric fast mode and quarter symmetry."""
 from __future__ import annotations
 
+from ..physics import check_version, default_version
 from ..scenes import GEOMETRIES as _SCENE_GEOMETRIES
 
 PAPER_SPACING_MM = 2.6
@@ -48,3 +49,11 @@ def tier_for(tier: str, geometry: str | None = None) -> str:
 def tier_spacing(tier: str) -> float:
     """Lattice spacing [m] of a tier."""
     return TIERS[tier_name(tier)] * PAPER_SPACING_MM / 1000.0
+
+
+def tier_version(tier: str, physics_version: int | None = None) -> int:
+    """The physics version of a tier's runs and records: ``physics_version`` if given, else
+    the default of the tier's geometry (porosph.physics.default_version)."""
+    if physics_version is not None:
+        return check_version(physics_version)
+    return default_version(tier_geometry(tier))
