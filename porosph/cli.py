@@ -22,6 +22,8 @@ def _add_run(sub):
                    help="corner (paper's counts) | centred (mirror-symmetric) (default corner)")
     p.add_argument("--geometry", default="3d",
                    help="3d | axisym (rings in (r, z), porosph.axisym; default 3d)")
+    p.add_argument("--device", default="cpu",
+                   help="cpu | gpu (3-D pair loop on a CUDA GPU, porosph.gpu; default cpu)")
     p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG")
     p.add_argument("--rotate-projectile", type=float, default=0.0, metavar="DEG")
     p.add_argument("--t-end", type=float, default=1.0, help="physical end time [s] (default 1)")
@@ -86,7 +88,17 @@ def _check_run_args(args):
         snap = args.out / (record_stem(dict(R_t=args.rt / 100, R_p=args.rp / 100,
                                             phi=args.phi, v=args.v,
                                             spacing=args.spacing_mm / 1000)) + ".h5")
-    if args.checkpoint is not None and not solver_class(args.geometry).checkpointable:
+    try:
+        cls = solver_class(args.geometry, args.device)
+    except ValueError as e:
+        raise ValueError(f"--device {args.device}: {e}") from None
+    if args.device == "gpu":
+        from .gpu import cuda_module
+        try:
+            cuda_module()
+        except RuntimeError as e:
+            raise ValueError(f"--device gpu: {e}") from None
+    if args.checkpoint is not None and not cls.checkpointable:
         raise ValueError(f"--checkpoint: checkpoints are implemented for 3-D scenes only, "
                          f"not --geometry {args.geometry}")
     check_run_options(args.t_end, args.check_interval, snap, args.snapshot_interval,
@@ -121,7 +133,8 @@ def cmd_run(args) -> int:
                             stop_on_fragmentation=not args.no_stop, snapshot_path=snap,
                             snapshot_interval=args.snapshot_interval, progress=not args.quiet,
                             early_stop=args.early_stop, max_wall_s=args.max_wall,
-                            checkpoint_path=args.checkpoint, material=material)
+                            checkpoint_path=args.checkpoint, material=material,
+                            device=args.device)
     if args.out is not None:
         io.write_json_atomic(args.out / (record_stem(scene.params) + ".json"), rec)
     print(io.dumps(rec))

@@ -98,26 +98,30 @@ def store_correction(C, i, ir, m0, m1, m2, m3, m4, m5):
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def correction_full(D, offsets, nbrs, h, kind, active, C):
     """Correction matrices C_i (N, 6) of the ``active`` rows over a full list (gather)."""
+    for i in nb.prange(D.shape[0]):
+        if active[i]:
+            correction_row(D, offsets, nbrs, h, kind, C, i)
+
+
+@nb.njit(cache=True, inline="always", fastmath=True)
+def correction_row(D, offsets, nbrs, h, kind, C, i):
+    """C_i of particle i over its full neighbour row (one GPU thread as well)."""
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
-    for i in nb.prange(D.shape[0]):
-        if not active[i]:
-            continue
-        m0 = m1 = m2 = m3 = m4 = m5 = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbrs[k]
-            inside, t0, t1, t2, t3, t4, t5 = moment_terms(D, i, j, h, hinv, inv_h5, tiny2,
-                                                           kind)
-            if inside:
-                mj = D[j, MASS]
-                m0 += mj * t0
-                m1 += mj * t1
-                m2 += mj * t2
-                m3 += mj * t3
-                m4 += mj * t4
-                m5 += mj * t5
-        store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
+    m0 = m1 = m2 = m3 = m4 = m5 = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbrs[k]
+        inside, t0, t1, t2, t3, t4, t5 = moment_terms(D, i, j, h, hinv, inv_h5, tiny2, kind)
+        if inside:
+            mj = D[j, MASS]
+            m0 += mj * t0
+            m1 += mj * t1
+            m2 += mj * t2
+            m3 += mj * t3
+            m4 += mj * t4
+            m5 += mj * t5
+    store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)

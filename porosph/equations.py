@@ -105,83 +105,90 @@ def rates(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
     (c_i + 0.6 (alpha c_i + beta max_j |mu_ij|), Monaghan 1992, eq. 4.12, c_i = csig_i the
     longitudinal speed) for the time step.  ``corrected``: with the correction matrices C.
     fastmath only reassociates; each pair term stays antisymmetric in (i, j).  The
-    production path is :func:`rates_half`; this form is its independent check, and the pair
+    production path is :func:`rates_half`; this form is its independent check, the pair
     loop of the symmetry solver, which evaluates only the ``active`` rows (the simulated
-    particles, not their mirror ghosts)."""
-    n = D.shape[0]
+    particles, not their mirror ghosts), and -- row by row, :func:`rates_row` -- the GPU's."""
+    for i in nb.prange(D.shape[0]):
+        if active[i]:
+            rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
+                      acc, drho, ds, du_stress, du_av, vsig, i)
+
+
+@nb.njit(cache=True, inline="always", fastmath=True)
+def rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
+              acc, drho, ds, du_stress, du_av, vsig, i):
+    """The derivatives of particle i over its full neighbour row (see :func:`rates`): one
+    gather loop without writes to other rows, so it runs as one GPU thread as well."""
     supp2 = 4.0 * h * h
     eps2 = 0.01 * h * h
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
-    for i in nb.prange(n):
-        if not active[i]:
+    a0 = 0.0
+    a1 = 0.0
+    a2 = 0.0
+    dr = 0.0
+    l00 = 0.0
+    l01 = 0.0
+    l02 = 0.0
+    l10 = 0.0
+    l11 = 0.0
+    l12 = 0.0
+    l20 = 0.0
+    l21 = 0.0
+    l22 = 0.0
+    dst = 0.0
+    dav = 0.0
+    mumax = 0.0
+    irhoi = D[i, INVRHO]
+    ci = csig[i]
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbrs[k]
+        dx = D[i, 0] - D[j, 0]
+        dy = D[i, 1] - D[j, 1]
+        dz = D[i, 2] - D[j, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        if r2 >= supp2:
             continue
-        a0 = 0.0
-        a1 = 0.0
-        a2 = 0.0
-        dr = 0.0
-        l00 = 0.0
-        l01 = 0.0
-        l02 = 0.0
-        l10 = 0.0
-        l11 = 0.0
-        l12 = 0.0
-        l20 = 0.0
-        l21 = 0.0
-        l22 = 0.0
-        dst = 0.0
-        dav = 0.0
-        mumax = 0.0
-        irhoi = D[i, INVRHO]
-        ci = csig[i]
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbrs[k]
-            dx = D[i, 0] - D[j, 0]
-            dy = D[i, 1] - D[j, 1]
-            dz = D[i, 2] - D[j, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= supp2:
-                continue
-            gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
-                D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
-            # gradients of the i-side sums and of the viscosity (equal unless corrected)
-            gix, giy, giz, gbx, gby, gbz = gx, gy, gz, gx, gy, gz
-            if corrected:
-                gix, giy, giz, _, _, _, gbx, gby, gbz, fx, fy, fz = corrected_pair(
-                    D, C, i, j, gx, gy, gz)
-            mj = D[j, MASS]
-            vg = wx * gix + wy * giy + wz * giz
-            dr += mj * vg
-            l00 -= mj * wx * gix
-            l01 -= mj * wx * giy
-            l02 -= mj * wx * giz
-            l10 -= mj * wy * gix
-            l11 -= mj * wy * giy
-            l12 -= mj * wy * giz
-            l20 -= mj * wz * gix
-            l21 -= mj * wz * giy
-            l22 -= mj * wz * giz
-            a0 += mj * (fx - pi_ij * gbx)
-            a1 += mj * (fy - pi_ij * gby)
-            a2 += mj * (fz - pi_ij * gbz)
-            dst -= 0.5 * mj * (wx * fx + wy * fy + wz * fz)
-            dav += 0.5 * mj * pi_ij * (wx * gbx + wy * gby + wz * gbz)
-            mumax = max(mumax, mmu)
-        acc[i, 0] = a0
-        acc[i, 1] = a1
-        acc[i, 2] = a2
-        drho[i] = dr
-        du_stress[i] = dst
-        du_av[i] = dav
-        vsig[i] = ci + 0.6 * (alpha * ci + beta * mumax)
-        r6 = deviatoric_rate_components(l00 * irhoi, l01 * irhoi, l02 * irhoi,
-                                        l10 * irhoi, l11 * irhoi, l12 * irhoi,
-                                        l20 * irhoi, l21 * irhoi, l22 * irhoi,
-                                        s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4], s[i, 5],
-                                        mu[i])
-        for q in range(6):
-            ds[i, q] = r6[q]
+        gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
+            D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
+        # gradients of the i-side sums and of the viscosity (equal unless corrected)
+        gix, giy, giz, gbx, gby, gbz = gx, gy, gz, gx, gy, gz
+        if corrected:
+            gix, giy, giz, _, _, _, gbx, gby, gbz, fx, fy, fz = corrected_pair(
+                D, C, i, j, gx, gy, gz)
+        mj = D[j, MASS]
+        vg = wx * gix + wy * giy + wz * giz
+        dr += mj * vg
+        l00 -= mj * wx * gix
+        l01 -= mj * wx * giy
+        l02 -= mj * wx * giz
+        l10 -= mj * wy * gix
+        l11 -= mj * wy * giy
+        l12 -= mj * wy * giz
+        l20 -= mj * wz * gix
+        l21 -= mj * wz * giy
+        l22 -= mj * wz * giz
+        a0 += mj * (fx - pi_ij * gbx)
+        a1 += mj * (fy - pi_ij * gby)
+        a2 += mj * (fz - pi_ij * gbz)
+        dst -= 0.5 * mj * (wx * fx + wy * fy + wz * fz)
+        dav += 0.5 * mj * pi_ij * (wx * gbx + wy * gby + wz * gbz)
+        mumax = max(mumax, mmu)
+    acc[i, 0] = a0
+    acc[i, 1] = a1
+    acc[i, 2] = a2
+    drho[i] = dr
+    du_stress[i] = dst
+    du_av[i] = dav
+    vsig[i] = ci + 0.6 * (alpha * ci + beta * mumax)
+    r6 = deviatoric_rate_components(l00 * irhoi, l01 * irhoi, l02 * irhoi,
+                                    l10 * irhoi, l11 * irhoi, l12 * irhoi,
+                                    l20 * irhoi, l21 * irhoi, l22 * irhoi,
+                                    s[i, 0], s[i, 1], s[i, 2], s[i, 3], s[i, 4], s[i, 5],
+                                    mu[i])
+    for q in range(6):
+        ds[i, q] = r6[q]
 
 
 @nb.njit(parallel=True, cache=True)

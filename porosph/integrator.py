@@ -321,6 +321,8 @@ class Integrator:
     # -- whole-body measures (porosph.solver.Solver) ---------------------------------
     #: particles are 3-D points; the axisymmetric solver's are rings
     rings = False
+    #: where the pair loop runs (porosph.gpu.GpuIntegrator: 'gpu')
+    device = "cpu"
 
     def energy_budget(self, P) -> dict:
         """Energy split of a whole-body state (``state()``), with this run's material."""

@@ -125,7 +125,7 @@ class _Run:
 
     def __init__(self, scene, settings, material, rule, t_end, check_interval,
                  stop_on_fragmentation, early_stop, link_factor, max_wall_s, ckpt,
-                 checkpoint_every_s, stop_after_steps):
+                 checkpoint_every_s, stop_after_steps, device="cpu"):
         self.scene, self.settings, self.material, self.rule = scene, settings, material, rule
         self.t_end, self.check_interval = t_end, check_interval
         self.stop_on_fragmentation, self.early_stop = stop_on_fragmentation, early_stop
@@ -133,7 +133,7 @@ class _Run:
         self.stop_after_steps = stop_after_steps
         self.rec = dry_record(scene, settings)
         self.wall0 = time.perf_counter()
-        self.integ = integrator_for(scene, settings, material)
+        self.integ = integrator_for(scene, settings, material, device)
         self.link = link_factor * SUPPORT * self.integ.h
         self.tight = rule.tight_link * scene.spacing
         S0, self.p0 = self.integ.state()
@@ -357,6 +357,8 @@ class _Run:
             rec["calls"] = self.calls_so_far()  # each part: threads, steps, wall, code commit
         if not self.material.is_paper:
             rec["material"] = asdict(self.material)
+        if integ.device != "cpu":
+            rec["device"] = integ.device
         return rec
 
 
@@ -367,7 +369,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                   max_wall_s: float | None = None, link_factor: float = 1.0,
                   early_stop: bool = False, rule: DecisionRule | None = None,
                   material=None, checkpoint_path=None, checkpoint_every_s: float = 600.0,
-                  stop_after_steps: int | None = None) -> dict:
+                  stop_after_steps: int | None = None, device: str = "cpu") -> dict:
     """Simulate a collision and return its result record (a JSON-able dict).
 
     Stops at ``t_end`` or, with ``stop_on_fragmentation``, as soon as the largest fragment
@@ -376,7 +378,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     The growth decision of ``rule`` (:class:`DecisionRule`) is always evaluated and
     recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there.
     ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's).
-    Every stop reason is one of porosph.stop_rules.STOP_REASONS.
+    Every stop reason is one of porosph.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
+    'gpu' for the 3-D pair loop on a CUDA GPU (porosph.gpu).
 
     ``checkpoint_path`` (3-D scenes): the run's whole state is written there (atomically)
     every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
@@ -391,14 +394,15 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, max_wall_s,
                       link_factor, checkpoint_path, checkpoint_every_s)
     ckpt = Path(checkpoint_path) if checkpoint_path else None
+    cls = solver_class(scene.geometry, device)  # an unknown device or geometry: refused here
     if ckpt:  # refuse now, not at the first save ten minutes in
-        if not solver_class(scene.geometry).checkpointable:
+        if not cls.checkpointable:
             raise ValueError(f"checkpoint_path: checkpoints are implemented for 3-D scenes "
                              f"only, not geometry={scene.geometry!r}")
     check_stop_after_steps(stop_after_steps, ckpt is not None)
     run = _Run(scene, settings, material or MaterialVariant(), rule or DecisionRule(), t_end,
                check_interval, stop_on_fragmentation, early_stop, link_factor, max_wall_s,
-               ckpt, checkpoint_every_s, stop_after_steps)
+               ckpt, checkpoint_every_s, stop_after_steps, device)
     # one run per checkpoint: a second one is refused, not interleaved
     lock = (io.exclusive(checkpoint_lock(ckpt), f"checkpoint {ckpt}") if ckpt
             else contextlib.nullcontext())

@@ -27,6 +27,7 @@ class Solver(Protocol):
     rho_s: float        #: matrix density [kg/m^3] (filling factor = rho / rho_s)
     regime: np.ndarray  #: per particle: 0 elastic, 1 compressive, 2 tensile yield surface
     rings: bool         #: particles are axisymmetric rings (masses and sums per ring)
+    device: str         #: where the pair loop runs: 'cpu' or 'gpu'
     checkpointable: bool  #: checkpoint_state / restore_state hold everything a step reads
 
     def step(self, dt: float | None = None) -> float:
@@ -57,8 +58,25 @@ class Solver(Protocol):
         """Continue from :meth:`checkpoint_state` bit for bit."""
 
 
-def solver_class(geometry: str) -> type:
-    """The solver of a geometry ('3d', 'quarter', 'axisym')."""
+#: where a solver's pair loop can run
+DEVICES = ("cpu", "gpu")
+
+
+def check_device(device: str) -> str:
+    """Refuse an unknown device name (one line naming the valid ones)."""
+    if device not in DEVICES:
+        raise ValueError(f"device={device!r} is unknown; valid: {list(DEVICES)}")
+    return device
+
+
+def solver_class(geometry: str, device: str = "cpu") -> type:
+    """The solver of a geometry ('3d', 'quarter', 'axisym') on a device ('cpu', or 'gpu' for
+    the 3-D solver: porosph.gpu)."""
+    if check_device(device) == "gpu":
+        if geometry != "3d":
+            raise ValueError(f"device='gpu' runs 3-D scenes only, not geometry={geometry!r}")
+        from .gpu import GpuIntegrator
+        return GpuIntegrator
     if geometry == "axisym":
         from .axisym import AxisymIntegrator
         return AxisymIntegrator
@@ -70,7 +88,8 @@ def solver_class(geometry: str) -> type:
     raise ValueError(f"geometry={geometry!r} is unknown; valid: '3d', 'quarter', 'axisym'")
 
 
-def solver_for(scene, settings: NumericalSettings, material: MaterialVariant | None) -> Solver:
-    """The solver of a scene, set up on its particles."""
-    return solver_class(scene.geometry)(scene.particles, scene.spacing, settings,
-                                        material=material)
+def solver_for(scene, settings: NumericalSettings, material: MaterialVariant | None,
+               device: str = "cpu") -> Solver:
+    """The solver of a scene on ``device``, set up on its particles."""
+    return solver_class(scene.geometry, device)(scene.particles, scene.spacing, settings,
+                                                material=material)
