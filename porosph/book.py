@@ -30,6 +30,17 @@ def emit_stamp(kind: str, payload: dict) -> None:
     display({STAMP_MIME: dict(kind=kind, payload=payload)}, raw=True)
 
 
+def table(rows, digits: int = 3, columns=None):
+    """A results table for a book page: no index, ``digits`` significant decimals, "—"
+    where a value is missing (None or NaN).  ``rows``: a DataFrame or a list of dicts;
+    ``columns``: their order (default: as given).  Returns a pandas Styler."""
+    import pandas as pd
+    df = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows))
+    if columns is not None:
+        df = df[list(columns)]
+    return df.style.hide(axis="index").format(precision=digits, na_rep="—")
+
+
 def book_summary(res: dict, configs) -> dict:
     """The numbers a book page shows (from a replication.compare result): agreement counts
     and each configuration's brackets."""

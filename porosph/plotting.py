@@ -226,9 +226,11 @@ def phi_histogram_figure(records, labels, title=None):
             ax.stairs(y, edges, ls=styles[k % len(styles)], color="k", label=lab)
     a.set_ylabel("fraction of fragments")
     b.set_ylabel("fraction of mass")
+    drawn = any(r is not None for r in records)
     for ax in (a, b):
         ax.set_xlabel("fragment filling factor φ")
-        ax.legend(fontsize=8)
+        if drawn:
+            ax.legend(fontsize=8)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

@@ -308,3 +308,25 @@ def dt_limit_summary(tiers=("x4", "x3", "x2"), physics_version: int | None = Non
                          sound_speed_ratio_median=float(np.median(gain)) if gain else None,
                          mean_dt_s=float(np.median(dts)), steps_median=float(np.median(steps))))
     return rows
+
+
+def render_snapshots(scenes, tier, simulate: bool = False, versions=None):
+    """Snapshot files of ``scenes`` for a render panel: of the tier's physics version
+    (simulated first with ``simulate``), else of the newest older version that has one.
+    Returns (paths, titles); a title names the version when it is not the tier's, and a
+    path is None where no version has the snapshot."""
+    from .runs import snapshot_run
+    from .tiers import tier_version
+    own = tier_version(tier)
+    versions = versions or tuple(v for v in (own, 2) if v <= own)
+    paths, titles = [], []
+    for sc in scenes:
+        path, ver = None, None
+        for k, v in enumerate(dict.fromkeys(versions)):
+            path = snapshot_run(sc, tier, simulate=simulate and k == 0, physics_version=v)
+            if path is not None:
+                ver = v
+                break
+        paths.append(path)
+        titles.append(sc.name if ver in (None, own) else f"{sc.name} (physics v{ver})")
+    return paths, titles
