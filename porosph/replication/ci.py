@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from .. import io
-from ..physics import PHYSICS_VERSION, check_version
+from ..physics import check_version
 from .tiers import tier_name, tier_version
 from .published import Scenario, bracketing_scenarios
 from .records import load_records

@@ -7,7 +7,6 @@ import os
 
 from .. import checks
 from .. import io
-from ..physics import PHYSICS_VERSION
 from .tiers import tier_name, tier_spacing, tier_version
 from .published import Bracket, Scenario, bracket_of
 

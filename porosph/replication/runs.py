@@ -13,7 +13,7 @@ import numpy as np
 
 from .. import checks
 from .. import io
-from ..physics import PHYSICS_VERSION, FROZEN as PHYSICS_VERSIONS, check_version
+from ..physics import FROZEN as PHYSICS_VERSIONS
 from ..physics import frozen_material, frozen_settings
 from ..solver import solver_class
 from .tiers import tier_geometry, tier_name, tier_spacing, tier_version
@@ -39,8 +39,9 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
                  physics_version: int | None = None) -> dict:
     """Simulate one scenario at a tier and write its record atomically (also on failure).
 
-    ``physics_version`` (default: the tier geometry's, physics.default_version): the frozen setting and material model it
-    runs with (porosph.physics) and the records directory p<version> it writes to.
+    ``physics_version`` (default: the tier geometry's, physics.default_version): the frozen
+    setting and material model it runs with (porosph.physics) and the records directory
+    p<version> it writes to.
 
     ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
     not committed) and, with ``max_wall_s`` or ``stop_after_steps`` (of this call), pause
@@ -89,7 +90,6 @@ def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, mat
     try:
         ns = frozen_settings(version, **(settings or {}))
         scene = scene_of(sc, tier, ns.h_factor)
-        from ..material import MaterialVariant
         ck = path.with_suffix(".ckpt.npz") if checkpoint else None
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
                             early_stop=early_stop,

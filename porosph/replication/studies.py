@@ -123,11 +123,11 @@ def symmetry_speed() -> list[dict] | None:
     return out
 
 
-def centred_lattice_shift(tier: str = "x4") -> list[dict]:
+def centred_lattice_shift(tier: str = "x4", physics_version: int | None = None) -> list[dict]:
     """Per configuration with centred-lattice records at ``tier``: its threshold beside the
     corner lattice's, the shift and whether it stays inside the published half-width (the
     condition for the quarter-symmetry shortcut)."""
-    recs = load_records(tier)
+    recs = load_records(tier, physics_version=physics_version)
     pub = published_brackets()
     rows = []
     for c in sorted({s.config for s in recs if s.anchor == "centred"}):
