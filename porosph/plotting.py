@@ -94,7 +94,9 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
                 _bracket(ax, c[x] + offset, c["ours_v_grow"], c["ours_v_frag"], col, mk,
                          False, f"{ours_name} {name}" if first_o else None)
                 first_o = False
-    for k, s in enumerate(series):
+    tiers = list(dict.fromkeys(s["tier"] for s in series))
+    for s in series:
+        k = tiers.index(s["tier"])  # one marker and x shift per tier, whatever the version
         mk = TIER_MARKERS.get(s["tier"], "h")
         label = f"porosph {s['tier']} ({s['spacing_mm']:.1f} mm, v{s['physics_version']})"
         first = True

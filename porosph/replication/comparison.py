@@ -300,26 +300,27 @@ SERIES_TIERS = ("x4", "x3", "x2", "x1.5", "x1", "a1")
 
 def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
                 versions=None, root: Path | None = None) -> list[dict]:
-    """Our thresholds of the configurations ``select(config)`` keeps, one series per tier
-    that has records for them: dict(tier, spacing_mm, physics_version, configs).  For each
-    tier the first of ``versions`` (default: PHYSICS_VERSION, then 2) with any such
-    configuration is used, and named, so no series mixes physics versions.  ``exclude``:
-    the tier the figure already draws."""
+    """Our thresholds of the configurations ``select(config)`` keeps, as series of
+    dict(tier, spacing_mm, geometry, physics_version, configs): per tier, each configuration
+    at the first of ``versions`` (default: PHYSICS_VERSION, then 2) that has runs of it, one
+    series per version, so no series mixes versions and none drops a configuration that only
+    an older version has run.  ``exclude``: the tier the figure already draws."""
     versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
     out = []
     for t in tiers:
         if exclude is not None and tier_name(t) == tier_name(exclude):
             continue
+        seen = set()
         for v in versions:
             if not runs_in(v, tier_geometry(t)):
                 continue
             confs = [c for c in compare(t, root, physics_version=v)["configs"]
-                     if select(c) and (c["ours_v_grow"] is not None
-                                       or c["ours_v_frag"] is not None)]
+                     if select(c) and (c["phi"], c["R_t_cm"], c["R_p_cm"]) not in seen
+                     and (c["ours_v_grow"] is not None or c["ours_v_frag"] is not None)]
             if confs:
+                seen |= {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in confs}
                 out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
                                 geometry=tier_geometry(t), physics_version=v, configs=confs))
-                break
     return out
 
 
