@@ -326,14 +326,3 @@ def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None 
     tmp.with_suffix(".xdmf").unlink(missing_ok=True)
     io.reindex_snapshot(path)
     return path
-    if not simulate:
-        return None
-    tmp = path.with_name(path.stem + ".partial.h5")
-    rec = run_collision(scene_of(sc, tier), t_end=t_end, stop_on_fragmentation=False,
-                        snapshot_path=tmp, progress=False)
-    io.write_json_atomic(path.with_suffix(".json"),
-                         {k: v for k, v in rec.items() if k not in ("history", "phi_histograms")})
-    os.replace(tmp, path)
-    tmp.with_suffix(".xdmf").unlink(missing_ok=True)
-    io.reindex_snapshot(path)
-    return path
