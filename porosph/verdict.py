@@ -178,20 +178,14 @@ def claims(version: int | None = None) -> list[dict]:
                             verdict=share_verdict(comp, len(recs))))
             break
     # 8. lattice independence (appendix)
-    import csv
-    with open(rp.PUBLISHED / "appendix.csv") as f:
-        app = list(csv.DictReader(f))
+    app = rp.appendix_runs()
     for t in BEST_FIRST:
         recs = rp.load_records(t, physics_version=version)
         got = []
         for a in app:
-            s = rp.Scenario(float(a["phi"]), float(a["R_t_cm"]) / 100, float(a["R_p_cm"]) / 100,
-                            float(a["v_ms"]), lattice=a["lattice"],
-                            rotate_target=float(a["rotate_target_deg"]),
-                            rotate_projectile=float(a["rotate_projectile_deg"]))
-            r = recs.get(s)
+            r = recs.get(a["scenario"])
             if r is not None and r.get("status") == "ok":
-                got.append(bool(r["growth"]) == (a["growth"] == "Yes"))
+                got.append(bool(r["growth"]) == a["growth"])
         if len(got) == len(app):
             out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
                             paper=f"{len(app)} runs (hcp; rotated 0/20 and 10/20 deg)",

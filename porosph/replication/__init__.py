@@ -25,7 +25,8 @@ from .comparison import (compare, format_comparison, format_side_by_side,  # noq
                          fit_table, tier_series, version_summary)
 from .convergence import extrapolate_threshold  # noqa: F401
 from .published import (PUBLISHED, Bracket, Scenario, bracket_of,  # noqa: F401
-                        bracketing_scenarios, distinct_scenarios, published_brackets,
+                        appendix_runs, bracketing_scenarios, distinct_scenarios,
+                        published_brackets,
                         published_runs, select)
 from .records import (BASELINES, RESULTS, ROOT, SNAPSHOTS, UNFINISHED,  # noqa: F401
                       data_root, lattice_bracket, lattice_records, load_records,

@@ -150,3 +150,17 @@ def published_brackets(rows=None) -> dict:
     for r in rows or published_runs():
         by[r["scenario"].config].add((r["scenario"].v, r["growth"]))
     return {c: bracket_of(o) for c, o in by.items()}
+
+
+def appendix_runs() -> list[dict]:
+    """The paper's appendix (lattice type and rotation) as rows: the CSV fields plus
+    ``scenario`` (a Scenario with its lattice and rotations) and ``growth`` (bool)."""
+    with open(PUBLISHED / "appendix.csv") as f:
+        rows = list(csv.DictReader(f))
+    return [dict(a, growth=a["growth"] == "Yes",
+                 scenario=Scenario(float(a["phi"]), float(a["R_t_cm"]) / 100,
+                                   float(a["R_p_cm"]) / 100, float(a["v_ms"]),
+                                   lattice=a["lattice"],
+                                   rotate_target=float(a["rotate_target_deg"]),
+                                   rotate_projectile=float(a["rotate_projectile_deg"])))
+            for a in rows]
