@@ -136,10 +136,9 @@ class _Run:
         self.integ = integrator_for(scene, settings, material, device)
         self.link = link_factor * SUPPORT * self.integ.h
         self.tight = rule.tight_link * scene.spacing
-        S0, self.p0 = self.integ.state()
-        self.S0 = S0
-        self.e0 = self.integ.energy_budget(S0)["total"]
-        self.lin0, self.ang0 = self.integ.momentum(S0)
+        self.S0, self.p0 = self.integ.state()
+        self.e0 = self.integ.energy_budget(self.S0)["total"]
+        self.lin0, self.ang0 = self.integ.momentum(self.S0)
         # the run-loop state (what a checkpoint keeps besides the solver's arrays)
         self.history = {k: [] for k in HISTORY_KEYS}
         self.decided = dict(t=None, m1=None, wall_s=None)
@@ -149,7 +148,6 @@ class _Run:
         self.writer, self.next_snap, self.snapshot_interval = None, math.inf, None
         self.snapshot_path = None
         self.signals = []
-        self.masses = self.ranked = None
 
     # -- set-up ---------------------------------------------------------------------
     def open_snapshots(self, path, interval) -> None:
