@@ -1,5 +1,5 @@
-"""Where a collision step's time goes: neighbour rebuilds, state projection, pair loop,
-EOS/yield commit, kicks and drifts.
+"""Where a collision step's time goes: neighbour rebuilds, state projection, correction,
+pair loop, EOS/yield commit, kicks and drifts.
 
 Runs the reference collision 10cm-6cm-35 % at 12.5 m/s at one tier for a number of steps
 after contact (the bodies start touching: every step is a collision step) and prints the
@@ -7,7 +7,8 @@ share of each part of :meth:`porosph.integrator.Integrator.step`, the rebuild in
 the particle-updates per second of the pair loop alone and of the whole step.  Shares are
 meaningful on a busy machine too; absolute rates only on a quiet one.
 
-    python benchmarks/step_profile.py [--tier x2] [--steps 300] [--threads 2] [--out F]
+    python benchmarks/step_profile.py [--tier x2] [--steps 300] [--threads 2]
+        [--physics-version 3] [--curve rows|morton] [--out F]
 
 ``--out`` appends the figures (with provenance) to a JSON file, e.g.
 data/benchmarks/step_profile.json, which the performance chapter shows.
@@ -21,18 +22,84 @@ from pathlib import Path
 
 import numba
 
-from porosph import equations, integrator
+from porosph import correction, equations, integrator, physics
 from porosph.replication import Scenario, scene_of
-from porosph.solver import solver_for as integrator_for
+from porosph.solver import solver_for
+
+#: the parts of a step that profile() times (module attributes step() looks up per call)
+_MODULE_PARTS = ((integrator, ("_kick", "_drift", "_predict", "_commit", "_project")),
+                 (equations, ("rates_half", "rates")), (correction, ("correction_half",
+                                                                     "correction_full")))
+_LABELS = {"rates_half": "pair loop (rates_half)", "rates": "pair loop (rates)",
+           "correction_half": "correction (half)", "correction_full": "correction (full)"}
 
 
-def timed(table, name, fn):
-    def wrapper(*a, **kw):
+def collision_solver(tier: str, version: int, curve: str = "rows"):
+    """The reference collision's solver at ``tier`` under a physics version, its neighbour
+    list ordered along ``curve``."""
+    scene = scene_of(Scenario(0.35, 0.10, 0.06, 12.5), tier)
+    it = solver_for(scene, physics.frozen_settings(version), physics.frozen_material(version))
+    it.nlist.curve = curve
+    it.nlist.offsets = None  # the first step rebuilds along that curve
+    return it
+
+
+def profile(it, steps: int, warmup: int = 20) -> dict:
+    """Time ``steps`` steps of solver ``it`` after ``warmup`` untimed ones: ms per step,
+    particle-updates per second (whole step and pair loop), rebuild interval, list size and
+    the share of each part."""
+    for _ in range(warmup):  # compile and settle
+        it.step()
+    T = defaultdict(float)
+
+    def timed(name, fn):
+        def wrapper(*a, **kw):
+            t0 = time.perf_counter()
+            out = fn(*a, **kw)
+            T[name] += time.perf_counter() - t0
+            return out
+        return wrapper
+
+    saved = []
+    for mod, names in _MODULE_PARTS:
+        for name in names:
+            saved.append((mod, name, getattr(mod, name)))
+            setattr(mod, name, timed(_LABELS.get(name, name), getattr(mod, name)))
+    it.nlist.rebuild = timed("neighbour rebuild", it.nlist.rebuild)
+    it.nlist.needs_rebuild = timed("rebuild check", it.nlist.needs_rebuild)
+    try:
+        b0 = it.nlist.builds
         t0 = time.perf_counter()
-        out = fn(*a, **kw)
-        table[name] += time.perf_counter() - t0
-        return out
-    return wrapper
+        for _ in range(steps):
+            it.step()
+        wall = time.perf_counter() - t0
+    finally:
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
+        del it.nlist.rebuild, it.nlist.needs_rebuild
+    n = it.P.n
+    builds = it.nlist.builds - b0
+    pair = sum(s for k, s in T.items() if k.startswith("pair loop"))
+    return dict(n=n, steps=steps, threads=numba.get_num_threads(),
+                rebuild_every_steps=steps / max(builds, 1),
+                list_entries_per_particle=it.nlist.indices.size / n,
+                ms_per_step=wall / steps * 1e3, updates_per_s=n * steps / wall,
+                pair_loop_updates_per_s=n * steps / pair if pair else None,
+                shares={k: v / wall for k, v in T.items()})
+
+
+def report(name: str, r: dict) -> None:
+    print(f"{name}: {r['n']} particles, {r['steps']} steps, {r['threads']} thread(s), "
+          f"rebuild every {r['rebuild_every_steps']:.1f} steps, "
+          f"list entries/particle {r['list_entries_per_particle']:.1f}")
+    print(f"  whole step: {r['updates_per_s']:.3g} particle-updates/s "
+          f"({r['ms_per_step']:.1f} ms/step)")
+    for k, s in sorted(r["shares"].items(), key=lambda kv: -kv[1]):
+        if s > 0:
+            print(f"    {k:26s} {100 * s:5.1f} %  {s * r['ms_per_step']:7.2f} ms/step")
+    print(f"    {'other (Python, reorder)':26s} {100 * (1 - sum(r['shares'].values())):5.1f} %")
+    if r["pair_loop_updates_per_s"]:
+        print(f"  pair loop alone: {r['pair_loop_updates_per_s']:.3g} particle-updates/s")
 
 
 def main():
@@ -41,48 +108,21 @@ def main():
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--physics-version", type=int, default=None,
+                    help="frozen setting (default: the pipeline's)")
+    ap.add_argument("--curve", default="rows", help="cell order of the neighbour list")
     ap.add_argument("--label", default="", help="free text stored with --out (e.g. the build)")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args()
     numba.set_num_threads(a.threads)
-    scene = scene_of(Scenario(0.35, 0.10, 0.06, 12.5), a.tier)
-    it = integrator_for(scene, integrator.NumericalSettings(), None)
-    for _ in range(a.warmup):  # compile and settle
-        it.step()
-    T = defaultdict(float)
-    # step() looks these up as module globals / attributes at call time
-    for name in ("_kick", "_drift", "_predict", "_commit", "_project"):
-        setattr(integrator, name, timed(T, name, getattr(integrator, name)))
-    equations.rates_half = timed(T, "pair loop (rates_half)", equations.rates_half)
-    equations.rates = timed(T, "pair loop (rates)", equations.rates)
-    it.nlist.rebuild = timed(T, "neighbour rebuild", it.nlist.rebuild)
-    it.nlist.needs_rebuild = timed(T, "rebuild check", it.nlist.needs_rebuild)
-    b0 = it.nlist.builds
-    t0 = time.perf_counter()
-    for _ in range(a.steps):
-        it.step()
-    wall = time.perf_counter() - t0
-    n = it.P.n
-    builds = it.nlist.builds - b0
-    print(f"{a.tier}: {n} particles, {a.steps} steps, {a.threads} thread(s), "
-          f"{builds} rebuilds (every {a.steps / max(builds, 1):.1f} steps), "
-          f"list entries/particle {it.nlist.indices.size / n:.1f}")
-    print(f"whole step: {n * a.steps / wall:.3g} particle-updates/s ({wall / a.steps * 1e3:.1f} ms/step)")
-    for name, s in sorted(T.items(), key=lambda kv: -kv[1]):
-        print(f"  {name:26s} {100 * s / wall:5.1f} %  {s / a.steps * 1e3:7.2f} ms/step")
-    rest = wall - sum(T.values())
-    print(f"  {'other (Python, reorder)':26s} {100 * rest / wall:5.1f} %")
-    pl = sum(s for k, s in T.items() if k.startswith("pair loop"))
-    if pl:
-        print(f"pair loop alone: {n * a.steps / pl:.3g} particle-updates/s")
+    version = physics.check_version(a.physics_version or physics.PHYSICS_VERSION)
+    r = profile(collision_solver(a.tier, version, a.curve), a.steps, a.warmup)
+    report(f"{a.tier} v{version} {a.curve}", r)
     if a.out:
         from porosph import io
         old = io.read_json(a.out) if a.out.exists() else dict(results=[])
-        old["results"].append(dict(
-            label=a.label, tier=a.tier, n=n, steps=a.steps, threads=a.threads,
-            rebuild_every_steps=a.steps / max(builds, 1), ms_per_step=wall / a.steps * 1e3,
-            updates_per_s=n * a.steps / wall,
-            shares={k: v / wall for k, v in T.items()}, provenance=io.provenance()))
+        old["results"].append(dict(label=a.label, tier=a.tier, physics_version=version,
+                                   curve=a.curve, **r, provenance=io.provenance()))
         io.write_json_atomic(a.out, old)
 
 

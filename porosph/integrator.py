@@ -276,6 +276,9 @@ class Integrator:
             self.P.permute(order)
             for name in ("acc", "drho", "ds", "dus", "dua", "p", "regime"):
                 setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+            kind, k = self.dt_limit  # the limiting particle under its new index
+            if k >= 0:
+                self.dt_limit = (kind, int(np.flatnonzero(order == k)[0]))
 
     def _evaluate(self, v, rho, s):
         """Rates at the current positions for the given (predicted) v, rho, S."""
@@ -375,10 +378,16 @@ class Integrator:
         for k in self._RATES:
             setattr(self, k, np.ascontiguousarray(d[k]))
         # the list of the last build: its positions are cell-sorted in the current order,
-        # so the rebuild's permutation is the identity and the list is the same
+        # so the rebuild's permutation is the identity and the list is the same -- unless
+        # the checkpoint was written with another cell ordering (neighbours.CURVES): then
+        # the state is permuted as at any rebuild (the same physics, other summation order)
         order = self.nlist.rebuild(np.ascontiguousarray(d["x_built"]))
         if not np.array_equal(order, np.arange(self.P.n)):
-            raise ValueError("checkpoint positions at the last build are not cell-sorted")
+            self.P.permute(order)
+            for name in self._RATES:
+                val = getattr(self, name)
+                if isinstance(val, np.ndarray) and val.shape[:1] == (self.P.n,):
+                    setattr(self, name, np.ascontiguousarray(val[order]))
         self._bounds = None
         t, steps, dt, builds = d["clock"]
         self.t, self.steps, self.dt = float(t), int(steps), float(dt)

@@ -1,10 +1,13 @@
 """Cell-sorted Verlet neighbour lists (CSR), built in numba.
 
 Particles are sorted by cell key (the caller permutes its arrays with the returned order),
-so that every particle's neighbours lie close in memory.  Cells are found by binary search
-in the sorted key array, not a dense grid: fragments may fly metres apart.  The list holds
-all pairs closer than ``r_list`` = kernel support + skin; it stays valid until some particle
-has moved by more than skin/2 since the build (``needs_rebuild``).
+so that every particle's neighbours lie close in memory.  The key orders the cells
+row-major (``curve='rows'``, the default) or along the Morton (Z-order) curve, which keeps
+the 27 cells around a cell closer in memory (no faster at 290k particles: the performance
+chapter).  Cells are found by binary search in the sorted key array, not a dense grid:
+fragments may fly metres apart.  The list holds all pairs closer than ``r_list`` = kernel
+support + skin; it stays valid until some particle has moved by more than skin/2 since the
+build (``needs_rebuild``).
 """
 from __future__ import annotations
 
@@ -14,12 +17,76 @@ import numba as nb
 import numpy as np
 
 
-def cell_order(x: np.ndarray, cell: float):
-    """Return (order, sorted keys, cell dims) sorting particles by their cell."""
+#: cell orderings: Morton (Z-order) interleaves the bits of the three cell indices
+CURVES = {"morton": 0, "rows": 1}
+MORTON_BITS = 21  # per axis: 3 x 21 bits fit an int64 key
+
+
+def curve_id(curve: str) -> int:
+    if curve not in CURVES:
+        raise ValueError(f"curve={curve!r} is unknown; valid: {list(CURVES)}")
+    return CURVES[curve]
+
+
+@nb.njit(cache=True)
+def _spread(v):
+    # the 21 low bits of v to every third bit
+    v &= 0x1FFFFF
+    v = (v | (v << 32)) & 0x1F00000000FFFF
+    v = (v | (v << 16)) & 0x1F0000FF0000FF
+    v = (v | (v << 8)) & 0x100F00F00F00F00F
+    v = (v | (v << 4)) & 0x10C30C30C30C30C3
+    v = (v | (v << 2)) & 0x1249249249249249
+    return v
+
+
+@nb.njit(cache=True)
+def _compress(v):
+    # inverse of _spread: every third bit back to the 21 low bits
+    v &= 0x1249249249249249
+    v = (v | (v >> 2)) & 0x10C30C30C30C30C3
+    v = (v | (v >> 4)) & 0x100F00F00F00F00F
+    v = (v | (v >> 8)) & 0x1F0000FF0000FF
+    v = (v | (v >> 16)) & 0x1F00000000FFFF
+    v = (v | (v >> 32)) & 0x1FFFFF
+    return v
+
+
+@nb.njit(cache=True)
+def cell_key(ix, iy, iz, dims, curve):
+    """Key of cell (ix, iy, iz) of a grid of ``dims`` cells along ``curve`` (CURVES)."""
+    if curve == 0:
+        return (_spread(ix) << 2) | (_spread(iy) << 1) | _spread(iz)
+    return (ix * dims[1] + iy) * dims[2] + iz
+
+
+@nb.njit(cache=True)
+def cell_index(k, dims, curve):
+    """(ix, iy, iz) of a cell key: the inverse of :func:`cell_key`."""
+    if curve == 0:
+        return _compress(k >> 2), _compress(k >> 1), _compress(k)
+    return k // (dims[1] * dims[2]), (k // dims[2]) % dims[1], k % dims[2]
+
+
+@nb.njit(cache=True)
+def _keys(c, dims, curve):
+    key = np.empty(c.shape[0], np.int64)
+    for i in range(c.shape[0]):
+        key[i] = cell_key(c[i, 0], c[i, 1], c[i, 2], dims, curve)
+    return key
+
+
+def cell_order(x: np.ndarray, cell: float, curve: str = "rows"):
+    """Return (order, sorted keys, cell dims) sorting particles by their cell along the
+    space-filling ``curve`` ('morton' or 'rows')."""
+    cid = curve_id(curve)
     lo = x.min(axis=0)
     c = np.floor((x - lo) / cell).astype(np.int64)
     dims = c.max(axis=0) + 1
-    key = (c[:, 0] * dims[1] + c[:, 1]) * dims[2] + c[:, 2]
+    if cid == CURVES["morton"] and dims.max() >= 2 ** MORTON_BITS:
+        raise ValueError(f"the particles span {int(dims.max())} cells along an axis; the "
+                         f"Morton key holds at most {2 ** MORTON_BITS - 1} (use curve='rows')")
+    key = _keys(c, dims, cid)
     order = np.argsort(key, kind="stable")
     return order, key[order], dims
 
@@ -55,18 +122,15 @@ def _find(ukeys, key):
 
 
 @nb.njit(parallel=True, cache=True)
-def _neighbour_cells(ukeys, dims):
-    # the occupied cells among the 27 around every occupied cell, in ascending cell order
-    # (keys ascend with ox, then oy, then oz), found once per cell by binary search
+def _neighbour_cells(ukeys, dims, curve):
+    # the occupied cells among the 27 around every occupied cell, in ascending cell order,
+    # found once per cell by binary search
     nc = ukeys.shape[0]
     ncell = np.full((nc, 27), -1, np.int64)
     d1 = dims[1]
     d2 = dims[2]
     for c in nb.prange(nc):
-        k = ukeys[c]
-        cz = k % d2
-        cy = (k // d2) % d1
-        cx = k // (d1 * d2)
+        cx, cy, cz = cell_index(ukeys[c], dims, curve)
         m = 0
         for ox in range(-1, 2):
             ix = cx + ox
@@ -80,10 +144,19 @@ def _neighbour_cells(ukeys, dims):
                     iz = cz + oz
                     if iz < 0 or iz >= d2:
                         continue
-                    f = _find(ukeys, (ix * d1 + iy) * d2 + iz)
+                    f = _find(ukeys, cell_key(ix, iy, iz, dims, curve))
                     if f >= 0:
                         ncell[c, m] = f
                         m += 1
+        # ascending (row-major keys already are; Morton keys are not): every particle's
+        # neighbours then ascend in index
+        for a in range(1, m):
+            f = ncell[c, a]
+            b = a - 1
+            while b >= 0 and ncell[c, b] > f:
+                ncell[c, b + 1] = ncell[c, b]
+                b -= 1
+            ncell[c, b + 1] = f
     return ncell
 
 
@@ -159,15 +232,16 @@ def _compact(slot, scratch, count, offs, idx):
 
 
 def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: float,
-               half: bool = False, scratch: np.ndarray | None = None):
+               half: bool = False, scratch: np.ndarray | None = None, curve: str = "rows"):
     """CSR list (offsets[N+1], indices) of all pairs with |x_i - x_j| < r_list; with
     ``half`` only j > i (each pair once).  Each particle's neighbours ascend in index.
 
     ``x_sorted`` must already be in the order returned by :func:`cell_order` with cell size
-    r_list.  ``scratch``: an int32 work array to reuse between builds (grown when short);
-    the one used is returned as a third value when given."""
+    r_list and the same ``curve``.  ``scratch``: an int32 work array to reuse between
+    builds (grown when short); the one used is returned as a third value when given."""
     ukeys, start = _cell_ranges(keys_sorted)
-    vc = _cells_to_visit(_neighbour_cells(ukeys, np.asarray(dims, np.int64)), half)
+    vc = _cells_to_visit(_neighbour_cells(ukeys, np.asarray(dims, np.int64),
+                                          curve_id(curve)), half)
     slot = _candidate_slots(start, vc)
     need = int(slot[-1])
     keep = scratch is not None
@@ -213,11 +287,15 @@ def max_displacement(x, x0):
 
 
 class VerletList:
-    """Neighbour list with a skin, rebuilt when any particle moved more than skin/2."""
+    """Neighbour list with a skin, rebuilt when any particle moved more than skin/2; cells
+    ordered along ``curve`` (CURVES)."""
 
-    def __init__(self, support: float, skin_fraction: float = 0.1, half: bool = False):
+    def __init__(self, support: float, skin_fraction: float = 0.1, half: bool = False,
+                 curve: str = "rows"):
         if skin_fraction < 0:
             raise ValueError(f"skin_fraction={skin_fraction} must be >= 0")
+        curve_id(curve)
+        self.curve = curve
         self.support = float(support)
         self.skin = skin_fraction * self.support
         self.r_list = self.support + self.skin
@@ -236,10 +314,10 @@ class VerletList:
     def rebuild(self, x: np.ndarray):
         """Sort by cell and build.  Returns the permutation the caller must apply to every
         per-particle array (x included) before using the list."""
-        order, keys, dims = cell_order(x, self.r_list)
+        order, keys, dims = cell_order(x, self.r_list, self.curve)
         xs = np.ascontiguousarray(x[order])
         self.offsets, self.indices, self.scratch = build_list(
-            xs, keys, dims, self.r_list, self.half, self.scratch)
+            xs, keys, dims, self.r_list, self.half, self.scratch, self.curve)
         self.x_built = xs.copy()
         self.builds += 1
         return order

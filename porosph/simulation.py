@@ -2,6 +2,7 @@
 (porosph.stop_rules), with progress, checks, snapshots, checkpoints and the result record."""
 from __future__ import annotations
 
+import bisect
 import contextlib
 import json
 import math
@@ -115,8 +116,35 @@ HISTORY_KEYS = ("t", "m1", "m2", "m1_tight", "E_kin_cm", "E_bulk", "E_elastic", 
                 "E_av", "dt", "dt_limit", "dt_limit_phi", "dt_limit_regime", "phi_max",
                 "f_phi55")
 
+#: names of the solver's regime codes (0 elastic, 1 on the compressive, 2 on the tensile
+#: yield surface) in the per-step tally of what set dt
+REGIMES = ("elastic", "compressive", "tensile")
+#: filling-factor bins of the limiting particle in that tally: [0.30, 0.31), ... [0.60, 0.61)
+DT_PHI_EDGES = tuple(round(0.30 + 0.01 * k, 2) for k in range(32))
+
 #: stop reasons after which a checkpoint is written and kept (the run continues from it)
 _RESUMABLE = ("wall_limit", "paused", "interrupted")
+
+
+def new_dt_tally(partial: bool = False) -> dict:
+    """An empty per-step tally of what set dt: steps per 'limit/regime' ('signal/elastic',
+    'acceleration/compressive', 'approach', ...) and per DT_PHI_EDGES bin of the limiting
+    particle's filling factor (below and above the edges in the first and last count);
+    ``partial``: the run started counting after its first step."""
+    return dict(by_limit={}, phi_edges=list(DT_PHI_EDGES),
+                phi_counts=[0] * (len(DT_PHI_EDGES) + 1), partial=partial)
+
+
+def tally_dt_limit(tally: dict, integ) -> None:
+    """Count the step just taken in ``tally`` (new_dt_tally) by what set its dt."""
+    kind, k = integ.dt_limit
+    if k < 0:
+        key = kind
+    else:
+        key = f"{kind}/{REGIMES[int(integ.regime[k])]}"
+        phi = float(integ.P.rho[k] / integ.rho_s)
+        tally["phi_counts"][bisect.bisect_right(DT_PHI_EDGES, phi)] += 1
+    tally["by_limit"][key] = tally["by_limit"].get(key, 0) + 1
 
 
 class _Run:
@@ -145,6 +173,7 @@ class _Run:
         self.quiet_since = None
         self.next_check = check_interval
         self.dts, self.updates, self.calls = [], 0, []
+        self.dt_steps = new_dt_tally()
         self.writer, self.next_snap, self.snapshot_interval = None, math.inf, None
         self.snapshot_path = None
         self.signals = []
@@ -174,6 +203,8 @@ class _Run:
         for key in HISTORY_KEYS:
             self.history.setdefault(key, [None] * len(self.history["t"]))
         self.next_check, self.dts, self.updates = loop["next_check"], loop["dts"], loop["updates"]
+        # a checkpoint written before the per-step tally existed: tally from here on
+        self.dt_steps = loop.get("dt_steps") or new_dt_tally(partial=True)
         self.wall0 -= loop["elapsed"]
         # the calls so far (threads change the summation order: same physics, not the bits)
         self.calls = loop["calls"]
@@ -202,6 +233,7 @@ class _Run:
         self.steps_here += 1
         self.updates += integ.P.n
         self.dts.append(dt)
+        tally_dt_limit(self.dt_steps, integ)
         self.bar.update(dt)
         return None if math.isfinite(dt) and dt > 0 else "nan"
 
@@ -292,6 +324,7 @@ class _Run:
             name=self.rec["name"], settings=self.rec["settings"],
             material=asdict(self.material), history=self.history, decided=self.decided,
             quiet_since=self.quiet_since, next_check=self.next_check, dts=self.dts,
+            dt_steps=self.dt_steps,
             updates=self.updates, elapsed=time.perf_counter() - self.wall0,
             calls=self.calls_so_far()))
 
@@ -338,7 +371,7 @@ class _Run:
             simulated=True, steps=integ.steps, t_stop=integ.t, stop_reason=stop,
             wall_s=wall, updates_per_s=self.updates / wall if wall > 0 else None,
             dt_min=float(min(dts)) if dts else None, dt_max=float(max(dts)) if dts else None,
-            neighbour_builds=integ.nlist.builds,
+            neighbour_builds=integ.nlist.builds, dt_steps=self.dt_steps,
             momentum_drift=float(np.linalg.norm(lin - self.lin0) / pscale),
             angular_momentum_drift=float(np.linalg.norm(ang - self.ang0)
                                          / (pscale * scene.R_t)),

@@ -149,11 +149,12 @@ class GhostIntegrator(Integrator):
         image = np.concatenate([np.full(len(a), k, np.int64) for k, a in enumerate(src)])
         src = np.concatenate(src)
         X = P.x[src] * POS_SIGN[image]
-        order, keys, dims = cell_order(X, nl.r_list)
+        order, keys, dims = cell_order(X, nl.r_list, nl.curve)
         self._src = np.ascontiguousarray(src[order])
         self._image = np.ascontiguousarray(image[order])
         nl.offsets, nl.indices, nl.scratch = build_list(
-            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl.scratch)
+            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl.scratch,
+            nl.curve)
         nl.builds += 1
         self._built = P.x.copy()
         self.ghost_count = len(src) - P.n

@@ -33,6 +33,32 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
         np.testing.assert_array_equal(done["history"][k], v, err_msg=k)
 
 
+def test_checkpoint_resumes_under_another_cell_ordering():
+    """A checkpoint written with one cell ordering continues under the other: the state is
+    re-sorted with it (the same particles, positions and rates), and the next step agrees
+    with the uninterrupted one to round-off."""
+    from porosph.integrator import Integrator
+    sc = _scene()
+    a = Integrator(sc.particles, sc.spacing)
+    for _ in range(30):
+        a.step()
+    d = {k: np.copy(v) if isinstance(v, np.ndarray) else v
+         for k, v in a.checkpoint_state().items()}
+    b = Integrator(_scene().particles, sc.spacing)
+    b.nlist.curve = "morton"
+    b.restore_state(d)
+    order = b.nlist.rebuild(b.P.x)
+    assert np.array_equal(order, np.arange(b.P.n))  # sorted along its own curve
+    key_a = np.lexsort(a.P.x.T)
+    key_b = np.lexsort(b.P.x.T)
+    np.testing.assert_array_equal(a.P.x[key_a], b.P.x[key_b])
+    np.testing.assert_array_equal(a.acc[key_a], b.acc[key_b])
+    a.step()
+    b.step()
+    ka, kb = np.lexsort(a.P.x.T), np.lexsort(b.P.x.T)
+    np.testing.assert_allclose(b.P.v[kb], a.P.v[ka], rtol=0, atol=1e-12 * np.abs(a.P.v).max())
+
+
 def test_checkpoint_of_another_scene_is_refused(tmp_path):
     ck = tmp_path / "run.npz"
     run_collision(_scene(), t_end=0.004, progress=False, checkpoint_path=ck,

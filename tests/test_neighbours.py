@@ -1,13 +1,15 @@
 import numpy as np
+import pytest
 from scipy.spatial import cKDTree
 
-from porosph.neighbours import VerletList, max_displacement
+from porosph.neighbours import CURVES, VerletList, cell_index, cell_key, max_displacement
 
 
-def test_verlet_list_matches_kdtree():
+@pytest.mark.parametrize("curve", list(CURVES))
+def test_verlet_list_matches_kdtree(curve):
     rng = np.random.default_rng(3)
     x = np.concatenate([rng.uniform(-1, 1, (3000, 3)), rng.uniform(5, 6, (500, 3))])
-    nl = VerletList(0.2, 0.1)
+    nl = VerletList(0.2, 0.1, curve=curve)
     order = nl.rebuild(x)
     xs = x[order]
     pairs = cKDTree(xs).query_pairs(nl.r_list, output_type="set")
@@ -33,13 +35,14 @@ def test_rebuild_criterion_ignores_common_translation():
     assert max_displacement(y, x) > 0.005
 
 
-def test_half_list_is_the_upper_triangle_in_ascending_order():
+@pytest.mark.parametrize("curve", list(CURVES))
+def test_half_list_is_the_upper_triangle_in_ascending_order(curve):
     """The half list holds each pair once (j > i) and every particle's neighbours ascend:
     the pair loop's summation order (hence every committed record) does not depend on
     how the build visits cells.  A reused scratch buffer gives the same list."""
     rng = np.random.default_rng(5)
     x = np.concatenate([rng.uniform(-1, 1, (4000, 3)), rng.uniform(3, 3.5, (300, 3))])
-    nl = VerletList(0.15, 0.1, half=True)
+    nl = VerletList(0.15, 0.1, half=True, curve=curve)
     xs = x[nl.rebuild(x)]
     pairs = cKDTree(xs).query_pairs(nl.r_list, output_type="ndarray")
     rows = np.repeat(np.arange(len(xs)), np.diff(nl.offsets))
@@ -53,3 +56,32 @@ def test_half_list_is_the_upper_triangle_in_ascending_order():
     nl.rebuild(xs)  # same positions, scratch reused
     np.testing.assert_array_equal(nl.offsets, off)
     np.testing.assert_array_equal(nl.indices, ind)
+
+
+def test_cell_keys_invert_and_morton_keeps_neighbours_close():
+    """Both cell keys invert; on a 60^3 lattice Morton order puts a particle's list
+    neighbours nearer in memory than row-major order does (median |i - j|), with the same
+    pairs."""
+    dims = np.array([1000, 700, 2 ** 21 - 1], np.int64)
+    rng = np.random.default_rng(7)
+    for curve, cid in CURVES.items():
+        for ix, iy, iz in rng.integers(0, 700, (200, 3)):
+            assert cell_index(cell_key(ix, iy, iz, dims, cid), dims, cid) == (ix, iy, iz)
+    g = np.arange(60) * 1.0
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    x += rng.uniform(-0.01, 0.01, x.shape)
+    spread, pairs = {}, {}
+    for curve in CURVES:
+        nl = VerletList(2.0, 0.1, half=True, curve=curve)
+        order = nl.rebuild(x)
+        rows = np.repeat(np.arange(len(x)), np.diff(nl.offsets))
+        spread[curve] = np.median(np.abs(nl.indices - rows))
+        pairs[curve] = {(min(a, b), max(a, b)) for a, b in zip(order[rows], order[nl.indices])}
+    assert pairs["morton"] == pairs["rows"]
+    print("median |i - j|:", spread)
+    assert spread["morton"] < 0.5 * spread["rows"]
+
+
+def test_unknown_curve_is_refused():
+    with pytest.raises(ValueError, match="curve='hilbert' is unknown"):
+        VerletList(1.0, curve="hilbert")

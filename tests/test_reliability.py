@@ -225,6 +225,32 @@ def test_time_step_bounded_by_the_approach_speed():
     assert kind == "signal" and plain.vsig[k] == plain.vsig.max()
 
 
+def test_limiting_particle_keeps_its_identity_through_a_rebuild():
+    """dt_limit's index follows its particle when a rebuild re-sorts the arrays."""
+    from porosph.integrator import Integrator
+    sc = collision(0.04, 0.02, 0.15, 5.0, 0.008)
+    it = Integrator(sc.particles, sc.spacing)
+    it.step()
+    k = int(np.argmin(it.P.x[:, 2]))  # a particle far from the middle of the sort order
+    x_k = it.P.x[k].copy()
+    it.P.x[:] = it.P.x[::-1].copy()  # a permutation the rebuild must undo
+    it.dt_limit = ("signal", it.P.n - 1 - k)  # x_k's index now
+    it.nlist.offsets = None
+    it._maybe_rebuild()
+    kind, k2 = it.dt_limit
+    assert kind == "signal" and np.array_equal(it.P.x[k2], x_k)
+
+
+def test_record_tallies_what_set_every_step():
+    rec = run_collision(_scene(), t_end=0.002, progress=False)
+    tally = rec["dt_steps"]
+    assert sum(tally["by_limit"].values()) == rec["steps"] and not tally["partial"]
+    with_particle = sum(n for k, n in tally["by_limit"].items() if "/" in k)
+    assert sum(tally["phi_counts"]) == with_particle > 0
+    assert set(tally["by_limit"]) <= {f"{a}/{b}" for a in ("signal", "acceleration")
+                                      for b in ("elastic", "compressive", "tensile")} | {"approach"}
+
+
 # --------------------------------------------------------------- package data ---
 def test_published_tables_ship_inside_the_package(tmp_path):
     import porosph
