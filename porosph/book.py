@@ -30,15 +30,65 @@ def emit_stamp(kind: str, payload: dict) -> None:
     display({STAMP_MIME: dict(kind=kind, payload=payload)}, raw=True)
 
 
-def table(rows, digits: int = 3, columns=None):
-    """A results table for a book page: no index, ``digits`` significant decimals, "—"
-    where a value is missing (None or NaN).  ``rows``: a DataFrame or a list of dicts;
-    ``columns``: their order (default: as given).  Returns a pandas Styler."""
+def table(rows, digits: int = 3, columns=None, index: bool = False):
+    """A results table for a book page: ``digits`` decimals, "—" where a value is missing
+    (None or NaN), the index hidden unless ``index`` (a table whose rows are named by it,
+    e.g. a transposed one).  ``rows``: a DataFrame or a list of dicts; ``columns``: their
+    order (default: as given).  Returns a pandas Styler."""
     import pandas as pd
     df = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows))
     if columns is not None:
         df = df[list(columns)]
-    return df.style.hide(axis="index").format(precision=digits, na_rep="—")
+    st = df.style if index else df.style.hide(axis="index")
+    return st.format(precision=digits, na_rep="—")
+
+
+class Figures:
+    """Numbered figure captions of one chapter: ``caption(text)`` shows "**Figure n.**
+    text" below the figure just drawn (Markdown in a notebook, a line elsewhere) and
+    returns that string."""
+
+    def __init__(self):
+        self.n = 0
+
+    def caption(self, text: str) -> str:
+        self.n += 1
+        out = f"**Figure {self.n}.** {text}"
+        try:
+            from IPython import get_ipython
+            from IPython.display import Markdown, display
+            shell = get_ipython()
+        except ImportError:
+            shell = None
+        if shell is None:
+            print(out)
+        else:
+            display(Markdown(out))
+        return out
+
+
+def tiers_text(summary: dict | None = None, series=(), marker: str = "open markers") -> str:
+    """What a figure's points are: "ours at x4 (10.4 mm, v3, open markers); x3 (7.8 mm,
+    v3, 5 configurations, 23 runs); ..." from a compare() summary and the further tiers'
+    series (replication.tier_series, near_threshold_series or row_series)."""
+    parts = []
+    if summary is not None:
+        parts.append(f"ours at {summary['tier']} ({summary['spacing_mm']:.1f} mm, "
+                     f"v{summary['physics_version']}, {marker})")
+    for s in series:
+        what = []
+        for key, noun in (("configs", "configuration"), ("pairs", "configuration"),
+                          ("rows", "table row")):
+            if key in s:
+                k = len(s[key])
+                what.append(f"{k} {noun}{'s' if k != 1 else ''}")
+        if "runs" in s:
+            what.append(f"{s['runs']} run{'s' if s['runs'] != 1 else ''}")
+        parts.append(f"{s['tier']} ({s['spacing_mm']:.1f} mm, v{s['physics_version']}"
+                     + "".join(f", {w}" for w in what) + ")")
+    if not parts:
+        return "no runs of ours"
+    return parts[0] + ("; further tiers: " + "; ".join(parts[1:]) if len(parts) > 1 else "")
 
 
 def book_summary(res: dict, configs) -> dict:

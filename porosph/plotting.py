@@ -117,47 +117,81 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
     return fig
 
 
-def _axes(ax, figsize=(6, 4.2)):
+def _axes(ax, figsize=(7, 4.6)):
     import matplotlib.pyplot as plt
     if ax is None:
         fig, ax = plt.subplots(figsize=figsize)
     return ax.figure, ax
 
 
-def energy_fraction_figure(pairs, x="R_p_cm", absolute=False, ax=None, xlabel=None):
+def series_label(s: dict) -> str:
+    """Legend text of a further tier's series: 'porosph x2 (5.2 mm, v3)'."""
+    return f"porosph {s['tier']} ({s['spacing_mm']:.1f} mm, v{s['physics_version']})"
+
+
+def _tier_entries(ax, series, base_label=None, base_marker="o"):
+    """One grey legend entry per tier: the figure's own tier and each series' marker."""
+    if base_label:
+        ax.plot([], [], base_marker, color="0.4", mfc="white", label=base_label)
+    for s in series:
+        ax.plot([], [], TIER_MARKERS.get(s["tier"], "h"), color="0.4", mfc="white",
+                label=series_label(s))
+
+
+def _legend_below(ax, fig, ncol=3):
+    ax.legend(fontsize=9, ncol=ncol, loc="upper center", bbox_to_anchor=(0.5, -0.14),
+              frameon=False)
+    fig.tight_layout()
+
+
+def energy_fraction_figure(pairs, x="R_p_cm", absolute=False, ax=None, xlabel=None,
+                           series=(), tier_label=None):
     """Energy dissipated near the threshold (paper figs. ediss_boundary_analytical,
     ediss_tsize_boundary_analytical, abs_ediss_boundary): for each configuration our
-    fastest growth run (squares) and slowest fragmentation run (triangles), as a
-    percentage of E_diss,max (dotted 100 % line: perfect sticking) or in joules.
-    ``pairs``: list of replication.near_threshold() results."""
+    fastest growth run (black) and slowest fragmentation run (red), as a percentage of
+    E_diss,max (dotted 100 % line: perfect sticking) or in joules.  ``pairs``: list of
+    replication.near_threshold() results at the figure's tier (``tier_label``, squares);
+    ``series`` (replication.near_threshold_series): the same at further tiers, one marker
+    per tier (TIER_MARKERS), shifted right by 2 % of the x range per tier."""
     fig, ax = _axes(ax)
     key = "E_diss" if absolute else "E_diss_percent"
-    for side, mk, lab in (("growth", "s", "growth (fastest)"),
-                          ("fragmentation", "^", "fragmentation (slowest)")):
-        pts = [p[side] for p in pairs if p[side] is not None]
-        if pts:
-            from .replication import record_row
-            rows = [record_row(r) for r in pts]
-            ax.plot([r[x] for r in rows], [r[key] for r in rows], mk, mfc="white",
-                    color="k" if side == "growth" else "tab:red", label=f"porosph {lab}")
+    from .replication import record_row
+    every = [("", pairs, "s")] + [(s["tier"], s["pairs"], TIER_MARKERS.get(s["tier"], "h"))
+                                  for s in series]
+    xs = [record_row(p[side])[x] for _, ps, _ in every for p in ps
+          for side in ("growth", "fragmentation") if p[side] is not None]
+    step = 0.02 * (max(xs) - min(xs) or 1.0) if xs else 0.0
+    for k, (_, ps, mk) in enumerate(every):
+        for side, col in (("growth", "k"), ("fragmentation", "tab:red")):
+            rows = [record_row(p[side]) for p in ps if p[side] is not None]
+            if rows:
+                ax.plot([r[x] + k * step for r in rows], [r[key] for r in rows], mk,
+                        mfc="white", color=col, ls="none")
+    ax.plot([], [], "s", color="k", mfc="white", label="growth (fastest)")
+    ax.plot([], [], "s", color="tab:red", mfc="white", label="fragmentation (slowest)")
+    _tier_entries(ax, series, f"porosph {tier_label}" if tier_label else None, "s")
     if not absolute:
         ax.axhline(100.0, color="k", ls=":", label="perfect sticking (100 %)")
         ax.set_ylabel("E_diss / E_diss,max [%]")
     else:
         ax.set_ylabel("E_diss [J]")
     ax.set_xlabel(xlabel or x)
-    ax.legend(fontsize=8)
+    _legend_below(ax, fig)
     return fig
 
 
-def q_proxy_figure(configs, ax=None):
+def q_proxy_figure(configs, ax=None, series=(), tier_label=None):
     """Q_proxy = 1/2 mu v_th^2/(m_p + m_t) against R_c = (R_t^3 + R_p^3)^(1/3) for the
     phi = 35 % configurations (paper fig. Qstar_Rc): published thresholds (filled) beside
-    ours (open); the error bar spans the bracket ends."""
+    ours (open circles at the figure's tier, ``tier_label``; ``series``
+    (replication.tier_series) at further tiers, one marker per tier); the error bar spans
+    the bracket ends.  Only two-sided brackets are drawn."""
     from .diagnostics import combined_radius, q_proxy, sphere_mass
+
     fig, ax = _axes(ax)
-    for who, mk, face in (("published", "s", "k"), ("ours", "o", "white")):
-        for c in configs:
+
+    def draw(cs, who, mk, face, dx):
+        for c in cs:
             lo, hi = c[f"{who}_v_grow"], c[f"{who}_v_frag"]
             if lo is None or hi is None:
                 continue
@@ -165,48 +199,51 @@ def q_proxy_figure(configs, ax=None):
             mp = sphere_mass(c["R_p_cm"] / 100, c["phi"])
             q = q_proxy(mt, mp, np.array([lo, 0.5 * (lo + hi), hi]))
             rc = float(combined_radius(c["R_t_cm"], c["R_p_cm"]))
-            ax.errorbar([rc + (0.1 if who == "ours" else 0.0)], [q[1]],
-                        yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt=mk, color="k", mfc=face,
-                        capsize=2)
-        ax.plot([], [], mk, color="k", mfc=face, label="paper" if who == "published"
-                else "porosph")
+            ax.errorbar([rc + dx], [q[1]], yerr=[[q[1] - q[0]], [q[2] - q[1]]], fmt=mk,
+                        color="k", mfc=face, capsize=2)
+    draw(configs, "published", "s", "k", 0.0)
+    ax.plot([], [], "s", color="k", label="paper")
+    draw(configs, "ours", "o", "white", 0.1)
+    for k, s in enumerate(series):
+        draw(s["configs"], "ours", TIER_MARKERS.get(s["tier"], "h"), "white", 0.1 * (k + 2))
+    _tier_entries(ax, series, f"porosph {tier_label}" if tier_label else "porosph", "o")
     ax.set_xlabel("combined radius R_c [cm]")
     ax.set_ylabel("Q_proxy [J/kg]")
-    ax.legend(fontsize=8)
+    _legend_below(ax, fig)
     return fig
 
 
-def outcome_map_figure(rows, ax=None, offset=0.004):
+def outcome_map_figure(rows, ax=None, offset=0.004, series=(), tier_label=None):
     """Outcomes in the (phi, v) plane (the paper's gain/loss/neutral sketch, fig. sketch,
-    redrawn from outcomes): gain (growth, circles), loss (fragmentation, crosses), neutral
-    (bouncing, squares); paper filled at phi, porosph open at phi + offset.
+    redrawn from outcomes): gain (growth, green), loss (fragmentation, red), neutral
+    (bouncing, blue); the paper filled at phi, porosph open at phi + offset (circles at the
+    figure's tier, ``tier_label``), each further tier of ``series`` (replication.row_series)
+    one more offset to the right with its marker (TIER_MARKERS).
     ``rows``: replication.compare()['rows']."""
-    fig, ax = _axes(ax)
+    fig, ax = _axes(ax, figsize=(8, 5.2))
 
     def cls(growth, neutral):
         return "neutral" if neutral else ("gain" if growth else "loss")
-    style = {"gain": ("o", "tab:green"), "loss": ("x", "tab:red"),
-             "neutral": ("s", "tab:blue")}
-    seen = set()
+    colour = {"gain": "tab:green", "loss": "tab:red", "neutral": "tab:blue"}
     for r in rows:
-        for who, dx in (("paper", 0.0), ("porosph", offset)):
-            if who == "paper":
-                c = cls(r["published"], r["published_neutral"])
-            elif r["ours"] is None:
+        c = cls(r["published"], r["published_neutral"])
+        ax.plot([r["phi"]], [r["v_ms"]], "s", color=colour[c], mfc=colour[c], ms=6)
+    every = [("o", rows)] + [(TIER_MARKERS.get(s["tier"], "h"), s["rows"]) for s in series]
+    for k, (mk, rs) in enumerate(every):
+        for r in rs:
+            if r["ours"] is None:
                 continue
-            else:
-                c = cls(r["ours"], bool(r["ours_neutral"]))
-            mk, col = style[c]
-            lab = f"{who}: {c}" if (who, c) not in seen else None
-            seen.add((who, c))
-            ax.plot([r["phi"] + dx], [r["v_ms"]], mk, color=col,
-                    mfc=col if who == "paper" else "white", ms=6 if who == "paper" else 8,
-                    label=lab)
+            c = cls(r["ours"], bool(r["ours_neutral"]))
+            ax.plot([r["phi"] + (k + 1) * offset], [r["v_ms"]], mk, color=colour[c],
+                    mfc="white", ms=7)
+    for c, col in colour.items():
+        ax.plot([], [], "s", color=col, label=f"{c} (paper filled, ours open)")
+    _tier_entries(ax, series, f"porosph {tier_label}" if tier_label else "porosph", "o")
     ax.axvline(0.37, color="0.5", ls="--", lw=0.8)
     ax.set_xlabel("filling factor φ")
     ax.set_ylabel("collision velocity [m/s]")
     ax.set_yscale("log")
-    ax.legend(fontsize=7, ncol=2)
+    _legend_below(ax, fig)
     return fig
 
 

@@ -70,12 +70,37 @@ def snapshot_extent(path, name=-1) -> float:
     return float(np.ptp(io.read_snapshot(path, name)["position"], axis=0).max())
 
 
+def initial_inset(ax, path, half_height, aspect, clim, cmap, scale=1 / 3):
+    """The bodies at t = 0 (the snapshot file's first frame), the cut half y <= 0 seen
+    like the render, in an inset in the top left corner of ``ax`` at ``scale`` times the
+    panel's scale (the inset spans the panel's window of 2 ``half_height`` by ``aspect``
+    times that)."""
+    d = io.read_snapshot(path, 0)
+    x = d["position"]
+    spacing = float(np.cbrt(np.ptp(x, axis=0).prod() / max(len(x), 1)))
+    cut = (x[:, 1] <= 0.0) & (x[:, 1] > -1.5 * spacing)
+    ins = ax.inset_axes([0.0, 1.0 - scale, scale, scale])
+    c = x.mean(axis=0)
+    ins.scatter(x[cut, 2], x[cut, 0], c=d["phi"][cut], s=0.4, cmap=cmap, vmin=clim[0],
+                vmax=clim[1], linewidths=0)
+    ins.set_xlim(c[2] - aspect * half_height, c[2] + aspect * half_height)
+    ins.set_ylim(c[0] - half_height, c[0] + half_height)
+    ins.set_xticks([])
+    ins.set_yticks([])
+    for sp in ins.spines.values():
+        sp.set_edgecolor("0.6")
+    ins.text(0.5, 0.02, f"t = 0 (×{scale:.2g})", transform=ins.transAxes, ha="center",
+             va="bottom", fontsize=7)
+    return ins
+
+
 def panels_figure(paths, titles, name=-1, clim=(0.15, 0.6), cmap="viridis",
-                  bar_cm: float = 5.0, **kw):
+                  bar_cm: float = 5.0, inset: float | None = 1 / 3, **kw):
     """Render several snapshot files side by side into one matplotlib Figure at one common
     scale (the largest snapshot fills its panel), each with its time and a ``bar_cm`` scale
-    bar, and one colour bar of the filling factor for all panels.  Missing files (None) are
-    drawn as an empty panel saying so."""
+    bar, the bodies at t = 0 in an inset at ``inset`` times that scale (None: none), and one
+    colour bar of the filling factor for all panels.  Missing files (None) are drawn as an
+    empty panel saying so."""
     import tempfile
 
     import matplotlib as mpl
@@ -104,6 +129,8 @@ def panels_figure(paths, titles, name=-1, clim=(0.15, 0.6), cmap="viridis",
                     va="bottom", fontsize=9)
             ax.text(0.97 * w_px, 0.06 * h_px, f"t = {r['time']:.3f} s", ha="right", va="top",
                     fontsize=9)
+            if inset:
+                initial_inset(ax, path, r["half_height"], w_px / h_px, clim, cmap, inset)
     sm = mpl.cm.ScalarMappable(norm=mpl.colors.Normalize(*clim), cmap=cmap)
     fig.colorbar(sm, ax=list(axes), fraction=0.025, pad=0.02, label="filling factor φ")
     return fig

@@ -35,3 +35,57 @@ def test_settling_figure_draws_an_unfinished_run_without_an_outcome():
     circles = [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "o"]
     assert len(circles) == 1 and circles[0].get_xydata().tolist() == [[0.03, 0.02]]
     assert not [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "x"]
+
+
+def _rec(v, growth, e_diss, R_p=0.06):
+    from porosph import diagnostics as dg
+    m_t, m_p = dg.sphere_mass(0.10, 0.35), dg.sphere_mass(R_p, 0.35)
+    return dict(name=f"r{v}", scenario=dict(phi=0.35, R_t=0.10, R_p=R_p, v=v), growth=growth,
+                neutral=False, m1=m_t, m_t=m_t, m_p=m_p, E_diss=e_diss, E_init=1.0,
+                phi_largest=0.4, wall_s=1.0, t_stop=0.1, stop_reason="decided")
+
+
+def test_energy_fraction_figure_draws_every_tier_with_its_marker():
+    from porosph.plotting import TIER_MARKERS, energy_fraction_figure
+    base = [dict(growth=_rec(10.0, True, 0.5), fragmentation=_rec(12.0, False, 0.4))]
+    x2 = dict(tier="x2", spacing_mm=5.2, physics_version=3,
+              pairs=[dict(growth=_rec(11.0, True, 0.6), fragmentation=None)])
+    fig = energy_fraction_figure(base, series=[x2], tier_label="x4")
+    ax = fig.axes[0]
+    pts = [ln for ln in ax.get_lines() if len(ln.get_xdata())]
+    squares = [ln for ln in pts if ln.get_marker() == "s"]
+    assert len(squares) == 2  # growth and fragmentation at the base tier
+    tier_pts = [ln for ln in pts if ln.get_marker() == TIER_MARKERS["x2"]]
+    assert len(tier_pts) == 1 and tier_pts[0].get_xdata()[0] > 6.0  # shifted right
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "porosph x4" in labels and "porosph x2 (5.2 mm, v3)" in labels
+
+
+def test_outcome_map_draws_the_paper_and_each_tier():
+    from porosph.plotting import TIER_MARKERS, outcome_map_figure
+    row = dict(phi=0.35, v_ms=12.0, published=False, published_neutral=False, ours=True,
+               ours_neutral=False)
+    fine = dict(row, ours=False)
+    fig = outcome_map_figure([row], series=[dict(tier="x2", spacing_mm=5.2,
+                                                 physics_version=3, rows=[fine])])
+    pts = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata())
+           and ln.get_linestyle() == "None"]
+    by_marker = {ln.get_marker(): ln for ln in pts}
+    assert by_marker["s"].get_mfc() == "tab:red"  # the paper: loss, filled
+    assert by_marker["o"].get_color() == "tab:green"  # ours at the base tier: gain
+    assert by_marker[TIER_MARKERS["x2"]].get_color() == "tab:red"  # x2: loss
+    assert by_marker[TIER_MARKERS["x2"]].get_xdata()[0] > by_marker["o"].get_xdata()[0]
+
+
+def test_captions_are_numbered_and_name_every_tier(capsys):
+    from porosph.book import Figures, tiers_text
+    figs = Figures()
+    summary = dict(tier="x4", spacing_mm=10.4, physics_version=3)
+    series = [dict(tier="x2", spacing_mm=5.2, physics_version=3, configs=[{}, {}], runs=9),
+              dict(tier="a1", spacing_mm=2.6, physics_version=2, rows=[{}])]
+    text = tiers_text(summary, series)
+    assert text == ("ours at x4 (10.4 mm, v3, open markers); further tiers: "
+                    "x2 (5.2 mm, v3, 2 configurations, 9 runs); a1 (2.6 mm, v2, 1 table row)")
+    assert figs.caption("a").startswith("**Figure 1.**")
+    assert figs.caption("b") == "**Figure 2.** b"
+    assert "**Figure 2.** b" in capsys.readouterr().out

@@ -47,3 +47,26 @@ def test_panels_share_one_scale(tmp_path):
         img = mpimg.imread(r["path"])[..., :3]
         area.append((np.abs(img - img.mean(axis=2, keepdims=True)).max(axis=2) > 0.1).sum())
     assert 2.0 < area[0] / area[1] < 6.0  # about 3x the cut area (the target dominates)
+
+
+def test_initial_inset_shows_the_start_at_a_third_of_the_scale(tmp_path):
+    """The inset spans the panel's window (so it is drawn at 1/3 of the panel's scale) and
+    holds the t = 0 particles of the cut half."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from porosph import io
+    from porosph.render import initial_inset
+    from porosph.scenes import collision
+    from porosph.simulation import run_collision
+    p = tmp_path / "s.h5"
+    run_collision(collision(0.04, 0.02, 0.35, 1.0, 0.008), t_end=0.002, snapshot_path=p,
+                  progress=False)
+    fig, ax = plt.subplots()
+    ins = initial_inset(ax, p, 0.05, 1.5, (0.15, 0.6), "viridis")
+    assert ins.get_position().height == pytest.approx(ax.get_position().height / 3)
+    lo, hi = ins.get_ylim()
+    assert hi - lo == pytest.approx(0.1) and np.diff(ins.get_xlim())[0] == pytest.approx(0.15)
+    x0 = io.read_snapshot(p, 0)["position"]
+    n = len(ins.collections[0].get_offsets())
+    assert 0 < n < len(x0)  # a slab of the cut half, not every particle

@@ -70,3 +70,54 @@ def test_dt_limit_summary_from_a_run(tmp_path):
     assert sum(shares) == pytest.approx(1.0)
     assert rows[0]["checks"] == len(rec["history"]["t"])
     assert rows[0]["sound_speed_ratio_median"] >= 0.99
+
+
+def test_further_tier_series_take_each_configuration_at_its_newest_version(tmp_path):
+    """near_threshold_series and row_series: one series per tier and version; a
+    configuration with v3 records there is not drawn again from v2."""
+    import shutil
+    from porosph import replication as rp
+    src = rp.record_dir("x3", physics_version=3)
+    files = sorted(src.glob("10cm-6cm-35pc-*_d7.8mm.json"))[:3]
+    assert files, "the committed x3 v3 records of the reference case"
+    for ver in (2, 3):
+        d = rp.record_dir("x3", tmp_path, ver)
+        d.mkdir(parents=True)
+        for f in files:
+            shutil.copy(f, d / f.name)
+    conf = [dict(phi=0.35, R_t_cm=10.0, R_p_cm=6.0)]
+    near = rp.near_threshold_series(conf, tiers=("x3",), root=tmp_path)
+    assert [(s["tier"], s["physics_version"]) for s in near] == [("x3", 3)]
+    assert near[0]["runs"] == sum(p is not None for p in near[0]["pairs"][0].values())
+    # a table row (10cm-6cm-35 % at 12.5 m/s) at x4 in both versions: drawn once, from v3
+    row_file = rp.record_dir("x4", physics_version=3) / "10cm-6cm-35pc-12.5ms_d10.4mm.json"
+    for ver in (2, 3):
+        d = rp.record_dir("x4", tmp_path, ver)
+        d.mkdir(parents=True)
+        shutil.copy(row_file, d / row_file.name)
+    rows = rp.row_series(lambda r: True, tiers=("x4",), root=tmp_path)
+    assert [(s["tier"], s["physics_version"]) for s in rows] == [("x4", 3)]
+    assert {r["name"] for r in rows[0]["rows"]} == {"10cm-6cm-35%-12.5m/s"}
+
+
+def test_large_n_rows_per_case(data):
+    r = dict(case="collision", tier="x1", curve="rows", physics_version=3, n=1000, steps=3,
+             threads=2, rebuild_every_steps=4.0, ms_per_step=2.0, updates_per_s=5e5,
+             shares={"pair loop (rates_half)": 0.5, "correction (half)": 0.2,
+                     "neighbour rebuild": 0.1}, label="t", provenance={})
+    write(data / "benchmarks" / "large_n.json", dict(results=[r]))
+    (row,) = studies.large_n()
+    assert row["per_particle_us"] == pytest.approx(2.0)
+    assert (row["pair_loop_share"], row["correction_share"], row["rebuild_share"]) == (0.5, 0.2, 0.1)
+
+
+def test_dt_step_tally_sums_the_records(tmp_path):
+    """The per-step tally of a short run adds up to its steps; the limiting particle's
+    filling factor lies in the range of the run's material."""
+    from porosph import replication as rp
+    sc = rp.Scenario(0.35, 0.04, 0.02, 5.0)
+    rec = rp.run_scenario(sc, "x4", root=tmp_path, threads=1, max_wall_s=120)
+    (row,) = studies.dt_step_tally(("x4",), root=tmp_path)
+    assert row["runs"] == 1 and row["steps"] == rec["steps"]
+    assert sum(v for k, v in row.items() if k.startswith("share ")) == pytest.approx(1.0)
+    assert 0.3 <= row["limiting_phi_median"] <= 0.6

@@ -15,7 +15,7 @@ from ..physics import PHYSICS_VERSION, runs_in
 from .tiers import (PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing,
                     tier_version)
 from .published import PUBLISHED, published_brackets, published_runs
-from .records import lattice_bracket, load_records
+from .records import lattice_bracket, lattice_records, load_records, near_threshold
 
 
 # ---------------------------------------------------------------------- comparison ---
@@ -319,8 +319,73 @@ def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
                      and (c["ours_v_grow"] is not None or c["ours_v_frag"] is not None)]
             if confs:
                 seen |= {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in confs}
+                recs = load_records(t, root, v)
+                runs = sum(len(lattice_records(recs, _config_key(c))) for c in confs)
                 out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
-                                geometry=tier_geometry(t), physics_version=v, configs=confs))
+                                geometry=tier_geometry(t), physics_version=v, configs=confs,
+                                runs=runs))
+    return out
+
+
+def _config_key(c) -> tuple:
+    """(phi, R_t, R_p) in metres of a compare() configuration or row."""
+    return (c["phi"], c["R_t_cm"] / 100, c["R_p_cm"] / 100)
+
+
+def near_threshold_series(configs, tiers=SERIES_TIERS, exclude: str | None = None,
+                          versions=None, root: Path | None = None) -> list[dict]:
+    """Our runs closest to the threshold (records.near_threshold) of each of ``configs``
+    (compare() configurations) at further tiers, as series of dict(tier, spacing_mm,
+    geometry, physics_version, pairs, runs): per tier, each configuration at the first of
+    ``versions`` (PHYSICS_VERSION, then 2) with runs of it, one series per version."""
+    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    out = []
+    for t in tiers:
+        if exclude is not None and tier_name(t) == tier_name(exclude):
+            continue
+        seen = set()
+        for v in versions:
+            if not runs_in(v, tier_geometry(t)):
+                continue
+            recs = load_records(t, root, v)
+            pairs = []
+            for c in configs:
+                key = _config_key(c)
+                if key in seen:
+                    continue
+                p = near_threshold(recs, key)
+                if p["growth"] is not None or p["fragmentation"] is not None:
+                    pairs.append(p)
+                    seen.add(key)
+            if pairs:
+                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
+                                geometry=tier_geometry(t), physics_version=v, pairs=pairs,
+                                runs=sum((p["growth"] is not None) + (p["fragmentation"]
+                                                                     is not None)
+                                         for p in pairs)))
+    return out
+
+
+def row_series(select, tiers=SERIES_TIERS, exclude: str | None = None, versions=None,
+               root: Path | None = None) -> list[dict]:
+    """The simulated table rows ``select(row)`` keeps (compare()['rows']) at further tiers,
+    as series of dict(tier, spacing_mm, geometry, physics_version, rows): per tier, each
+    row at the first of ``versions`` (PHYSICS_VERSION, then 2) that simulated it."""
+    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    out = []
+    for t in tiers:
+        if exclude is not None and tier_name(t) == tier_name(exclude):
+            continue
+        seen = set()
+        for v in versions:
+            if not runs_in(v, tier_geometry(t)):
+                continue
+            rows = [r for r in compare(t, root, physics_version=v)["rows"]
+                    if r["ours"] is not None and select(r) and r["name"] not in seen]
+            if rows:
+                seen |= {r["name"] for r in rows}
+                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
+                                geometry=tier_geometry(t), physics_version=v, rows=rows))
     return out
 
 

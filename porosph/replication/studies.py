@@ -310,6 +310,62 @@ def dt_limit_summary(tiers=("x4", "x3", "x2"), physics_version: int | None = Non
     return rows
 
 
+def dt_step_tally(tiers=("x4", "x3", "x2", "x1.5", "x1"), physics_version: int | None = None,
+                  root=None) -> list[dict]:
+    """What set dt, step by step, summed over the records that carry the per-step tally
+    (``dt_steps``; simulation.new_dt_tally): per tier, the runs and steps counted, the share
+    of steps per 'limit/regime', and the median and 90th percentile of the limiting
+    particle's filling factor (from the tally's bins, lower bin edges)."""
+    rows = []
+    for t in tiers:
+        by, phi_counts, edges, runs, partial = {}, None, None, 0, 0
+        for r in load_records(t, root, physics_version).values():
+            tally = r.get("dt_steps")
+            if r.get("status") != "ok" or not tally:
+                continue
+            runs += 1
+            partial += bool(tally.get("partial"))
+            for k, n in tally["by_limit"].items():
+                by[k] = by.get(k, 0) + n
+            c = np.asarray(tally["phi_counts"], float)
+            phi_counts = c if phi_counts is None else phi_counts + c
+            edges = tally["phi_edges"]
+        total = sum(by.values())
+        if not total:
+            continue
+        row = dict(tier=t, runs=runs, runs_counted_from_a_resume=partial, steps=total,
+                   **{f"share {k}": n / total for k, n in sorted(by.items(), key=lambda kv: -kv[1])})
+        if phi_counts is not None and phi_counts.sum() > 0:
+            cdf = np.cumsum(phi_counts) / phi_counts.sum()
+            lower = [edges[0]] + list(edges)  # bin k >= 1 starts at edges[k - 1]
+            row["limiting_phi_median"] = lower[int(np.searchsorted(cdf, 0.5))]
+            row["limiting_phi_p90"] = lower[int(np.searchsorted(cdf, 0.9))]
+        rows.append(row)
+    return rows
+
+
+def large_n() -> list[dict] | None:
+    """The collision step at x2 and x1 beside the 64k cube (benchmarks/large_n.py): one
+    row per case with its particle-updates per second, ms per step, rebuild interval and
+    the shares of pair loop, correction and neighbour rebuild."""
+    rows = benchmark_rows("large_n")
+    if rows is None:
+        return None
+    out = []
+    for r in rows:
+        sh = r["shares"]
+        out.append(dict(run=r.get("label", ""), case=r["case"], tier=r["tier"] or "—",
+                        particles=r["n"], order=r["curve"], threads=r["threads"],
+                        physics=f"v{r['physics_version']}", ms_per_step=r["ms_per_step"],
+                        updates_per_s=r["updates_per_s"],
+                        per_particle_us=r["ms_per_step"] * 1e3 / r["n"],
+                        rebuild_every=r["rebuild_every_steps"],
+                        pair_loop_share=sum(v for k, v in sh.items() if k.startswith("pair loop")),
+                        correction_share=sum(v for k, v in sh.items() if k.startswith("correction")),
+                        rebuild_share=sh.get("neighbour rebuild", 0.0)))
+    return out
+
+
 def render_snapshots(scenes, tier, simulate: bool = False, versions=None):
     """Snapshot files of ``scenes`` for a render panel: of the tier's physics version
     (simulated first with ``simulate``), else of the newest older version that has one.
