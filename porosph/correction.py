@@ -125,9 +125,10 @@ def correction_row(D, offsets, nbrs, h, kind, C, i):
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
+def correction_half(D, offsets, nbrs, bounds, reach, h, kind, buf, C):
     """Correction matrices C_i (N, 6) from a half list: each pair once, per-chunk buffers
-    (the first 6 columns of rates_half's ``buf``) as in :func:`rates_half`."""
+    (the first 6 columns of rates_half's ``buf``, rows [bounds[t], reach[t])) as in
+    :func:`porosph.equations.rates_half`."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
     hinv = 1.0 / h
@@ -135,7 +136,7 @@ def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
     tiny2 = 1e-24 * h * h
     for t in nb.prange(nchunk):
         b = buf[t]
-        b[:, :6] = 0.0
+        b[bounds[t]:reach[t], :6] = 0.0
         for i in range(bounds[t], bounds[t + 1]):
             mi = D[i, MASS]
             for k in range(offsets[i], offsets[i + 1]):
@@ -152,6 +153,8 @@ def correction_half(D, offsets, nbrs, bounds, h, kind, buf, C):
     for i in nb.prange(n):
         m0 = m1 = m2 = m3 = m4 = m5 = 0.0  # scalars: no heap allocation per row
         for t in range(nchunk):
+            if i < bounds[t] or i >= reach[t]:
+                continue
             m0 += buf[t, i, 0]
             m1 += buf[t, i, 1]
             m2 += buf[t, i, 2]

@@ -226,16 +226,32 @@ def chunk_bounds(offsets: np.ndarray, nchunk: int) -> np.ndarray:
     return b
 
 
+@nb.njit(cache=True)
+def chunk_reach(offsets, nbrs, bounds):
+    """One past the highest row each chunk of a half list writes: its own rows and their
+    neighbours j > i (a row's neighbours ascend, so its last entry is its largest).  A
+    chunk's accumulation buffer is zeroed, and summed, over [bounds[t], reach[t]) only."""
+    nchunk = bounds.shape[0] - 1
+    reach = np.empty(nchunk, np.int64)
+    for t in range(nchunk):
+        r = bounds[t + 1]
+        for i in range(bounds[t], bounds[t + 1]):
+            if offsets[i + 1] > offsets[i]:
+                r = max(r, nbrs[offsets[i + 1] - 1] + 1)
+        reach[t] = r
+    return reach
+
+
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alpha, beta,
-               buf, acc, drho, ds, du_stress, du_av, vsig):
+def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, kind, alpha,
+               beta, buf, acc, drho, ds, du_stress, du_av, vsig):
     """Same derivatives as :func:`rates` from a half list (each pair once, j > i).
 
     Every pair term is computed once and added to i and, with the opposite sign where the
     physics says so, to j.  Each chunk of particles (one per thread) accumulates into its
-    own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.columns), so no
-    atomics are needed; a second parallel pass sums the buffers and evaluates the deviatoric
-    rate.  One long kernel on purpose: it is the hot loop, and every split would cost another
+    own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.columns; only the
+    rows [bounds[t], reach[t]) it writes, see :func:`chunk_reach`), so no atomics are
+    needed; a second parallel pass sums the buffers and evaluates the deviatoric rate.  One long kernel on purpose: it is the hot loop, and every split would cost another
     pass over the pairs or a heap temporary per particle."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
@@ -246,7 +262,7 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alp
     tiny2 = 1e-24 * h * h
     for t in nb.prange(nchunk):
         b = buf[t]
-        for i in range(n):
+        for i in range(bounds[t], reach[t]):
             for q in range(BUF_WIDTH):
                 b[i, q] = 0.0
         for i in range(bounds[t], bounds[t + 1]):
@@ -363,6 +379,8 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, h, kind, alp
         a0 = a1 = a2 = dr = dst = dav = mumax = 0.0
         l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
         for t in range(nchunk):
+            if i < bounds[t] or i >= reach[t]:
+                continue  # rows chunk t never writes (not zeroed either)
             a0 += buf[t, i, B_AX]
             a1 += buf[t, i, B_AY]
             a2 += buf[t, i, B_AZ]

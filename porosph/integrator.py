@@ -302,11 +302,15 @@ class Integrator:
             self._bounds = None
         if self._bounds is None:
             self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
+            self._reach = equations.chunk_reach(self.nlist.offsets, self.nlist.indices,
+                                                self._bounds)
         if corrected:
             correction.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
-                                      self._bounds, self.h, self.kind, self._buf, self._C)
+                                      self._bounds, self._reach, self.h, self.kind,
+                                      self._buf, self._C)
         equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
-                             self.nlist.offsets, self.nlist.indices, self._bounds, self.h,
+                             self.nlist.offsets, self.nlist.indices, self._bounds,
+                             self._reach, self.h,
                              self.kind, st.alpha, st.beta, self._buf, self.acc, self.drho,
                              self.ds, self.dus, self.dua, self.vsig)
         self._artificial_stress()

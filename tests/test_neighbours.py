@@ -85,3 +85,22 @@ def test_cell_keys_invert_and_morton_keeps_neighbours_close():
 def test_unknown_curve_is_refused():
     with pytest.raises(ValueError, match="curve='hilbert' is unknown"):
         VerletList(1.0, curve="hilbert")
+
+
+def test_chunk_reach_covers_every_row_a_chunk_writes():
+    """A chunk of the half-list pair loop writes its own rows and their neighbours: all of
+    them lie in [bounds[t], reach[t]), and reach is the smallest such end."""
+    from porosph.equations import chunk_bounds, chunk_reach
+    rng = np.random.default_rng(11)
+    x = rng.uniform(0, 1, (3000, 3))
+    nl = VerletList(0.12, 0.1, half=True)
+    nl.rebuild(x)
+    for nchunk in (1, 2, 3, 7):
+        bounds = chunk_bounds(nl.offsets, nchunk)
+        reach = chunk_reach(nl.offsets, nl.indices, bounds)
+        for t in range(nchunk):
+            rows = np.arange(bounds[t], bounds[t + 1])
+            nbrs = nl.indices[nl.offsets[bounds[t]]:nl.offsets[bounds[t + 1]]]
+            written = np.concatenate([rows, nbrs])
+            assert written.min() >= bounds[t]
+            assert reach[t] == max(written.max() + 1, bounds[t + 1])
