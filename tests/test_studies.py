@@ -89,6 +89,10 @@ def test_further_tier_series_take_each_configuration_at_its_newest_version(tmp_p
     near = rp.near_threshold_series(conf, tiers=("x3",), root=tmp_path)
     assert [(s["tier"], s["physics_version"]) for s in near] == [("x3", 3)]
     assert near[0]["runs"] == sum(p is not None for p in near[0]["pairs"][0].values())
+    runs = rp.config_series([(0.35, 0.10, 0.06)], tiers=("x3",), root=tmp_path)
+    assert [(s["tier"], s["physics_version"], s["runs"]) for s in runs] == [("x3", 3, len(files))]
+    vs = [r["v"] for r in runs[0]["records"]]
+    assert vs == sorted(vs)
     # a table row (10cm-6cm-35 % at 12.5 m/s) at x4 in both versions: drawn once, from v3
     row_file = rp.record_dir("x4", physics_version=3) / "10cm-6cm-35pc-12.5ms_d10.4mm.json"
     for ver in (2, 3):

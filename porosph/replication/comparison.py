@@ -366,6 +366,37 @@ def near_threshold_series(configs, tiers=SERIES_TIERS, exclude: str | None = Non
     return out
 
 
+def config_series(configs, tiers=SERIES_TIERS, exclude: str | None = None, versions=None,
+                  root: Path | None = None) -> list[dict]:
+    """Every finished run of each of ``configs`` ((phi, R_t, R_p) in metres) on the paper's
+    lattice at further tiers, as series of dict(tier, spacing_mm, geometry,
+    physics_version, runs, records) with ``records`` the runs' record_row dicts sorted by v: per
+    tier, each configuration at the first of ``versions`` (PHYSICS_VERSION, then 2) with
+    runs of it."""
+    from .records import record_row
+    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    out = []
+    for t in tiers:
+        if exclude is not None and tier_name(t) == tier_name(exclude):
+            continue
+        seen = set()
+        for v in versions:
+            if not runs_in(v, tier_geometry(t)):
+                continue
+            recs = load_records(t, root, v)
+            rows = []
+            for c in configs:
+                mine = lattice_records(recs, tuple(c))
+                if mine and tuple(c) not in seen:
+                    seen.add(tuple(c))
+                    rows += [record_row(r) for _, r in sorted(mine.items(), key=lambda kv: kv[0].v)]
+            if rows:
+                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
+                                geometry=tier_geometry(t), physics_version=v, runs=len(rows),
+                                records=rows))
+    return out
+
+
 def row_series(select, tiers=SERIES_TIERS, exclude: str | None = None, versions=None,
                root: Path | None = None) -> list[dict]:
     """The simulated table rows ``select(row)`` keeps (compare()['rows']) at further tiers,
