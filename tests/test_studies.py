@@ -125,3 +125,17 @@ def test_dt_step_tally_sums_the_records(tmp_path):
     assert row["runs"] == 1 and row["steps"] == rec["steps"]
     assert sum(v for k, v in row.items() if k.startswith("share ")) == pytest.approx(1.0)
     assert 0.3 <= row["limiting_phi_median"] <= 0.6
+
+
+def test_timestep_bins_summary(data):
+    s = [dict(t=0.01, step=10, dt=1e-5, limit="signal", work_fraction=0.5,
+              work_fraction_limited=0.8, smallest_bin_share=0.4, median_over_min=1.5),
+         dict(t=0.02, step=20, dt=1e-5, limit="signal", work_fraction=0.7,
+              work_fraction_limited=0.8, smallest_bin_share=0.6, median_over_min=1.7)]
+    write(data / "benchmarks" / "timestep_bins.json",
+          dict(results=[dict(tier="x3", v=12.5, physics_version=3, n=100, steps=20,
+                             t_end=0.02, samples=s, provenance={})]))
+    (row,) = studies.timestep_bins()
+    assert row["work_fraction"] == pytest.approx(0.6)
+    assert row["gain_bound"] == pytest.approx(1.25)
+    assert row["smallest_bin_share"] == pytest.approx(0.5) and row["samples"] == 2

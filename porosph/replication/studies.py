@@ -344,6 +344,32 @@ def dt_step_tally(tiers=("x4", "x3", "x2", "x1.5", "x1"), physics_version: int |
     return rows
 
 
+def timestep_bins() -> list[dict] | None:
+    """What individual time steps could gain (benchmarks/timestep_bins.py): per recorded
+    run, the mean work fraction of a block scheme over its samples without and with the
+    neighbour limiter, the largest gain that bounds (1 / limited work fraction), the mean
+    share of particles in the smallest bin and the median ratio of a particle's own limit to
+    the smallest."""
+    rows = benchmark_rows("timestep_bins")
+    if rows is None:
+        return None
+    out = []
+    for r in rows:
+        s = r["samples"]
+        if not s:
+            continue
+        mean = {k: float(np.mean([x[k] for x in s])) for k in
+                ("work_fraction", "work_fraction_limited", "smallest_bin_share")}
+        out.append(dict(tier=r["tier"], v=r["v"], physics=f"v{r['physics_version']}",
+                        particles=r["n"], steps=r["steps"], t_end=r["t_end"], samples=len(s),
+                        work_fraction=mean["work_fraction"],
+                        work_fraction_limited=mean["work_fraction_limited"],
+                        gain_bound=1.0 / mean["work_fraction_limited"],
+                        smallest_bin_share=mean["smallest_bin_share"],
+                        median_over_min=float(np.median([x["median_over_min"] for x in s]))))
+    return out
+
+
 def large_n() -> list[dict] | None:
     """The collision step at x2 and x1 beside the 64k cube (benchmarks/large_n.py): one
     row per case with its particle-updates per second, ms per step, rebuild interval and
