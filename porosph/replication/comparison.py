@@ -298,33 +298,23 @@ def geometry_agreement(tier_a: str, tier_b: str, root: Path | None = None,
 SERIES_TIERS = ("x4", "x3", "x2", "x1.5", "x1", "a1")
 
 
-def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
-                versions=None, root: Path | None = None) -> list[dict]:
-    """Our thresholds of the configurations ``select(config)`` keeps, as series of
-    dict(tier, spacing_mm, geometry, physics_version, configs): per tier, each configuration
-    at the first of ``versions`` (default: PHYSICS_VERSION, then 2) that has runs of it, one
-    series per version, so no series mixes versions and none drops a configuration that only
-    an older version has run.  ``exclude``: the tier the figure already draws."""
+def _tier_versions(tiers, exclude, versions):
+    """(tier, version, seen) for every tier but ``exclude`` and each of ``versions``
+    (default: PHYSICS_VERSION, then 2) that runs in its geometry; ``seen`` is one set per
+    tier, so that a series function takes each item at the first version that has it."""
     versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
-    out = []
     for t in tiers:
         if exclude is not None and tier_name(t) == tier_name(exclude):
             continue
-        seen = set()
+        seen: set = set()
         for v in versions:
-            if not runs_in(v, tier_geometry(t)):
-                continue
-            confs = [c for c in compare(t, root, physics_version=v)["configs"]
-                     if select(c) and (c["phi"], c["R_t_cm"], c["R_p_cm"]) not in seen
-                     and (c["ours_v_grow"] is not None or c["ours_v_frag"] is not None)]
-            if confs:
-                seen |= {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in confs}
-                recs = load_records(t, root, v)
-                runs = sum(len(lattice_records(recs, _config_key(c))) for c in confs)
-                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
-                                geometry=tier_geometry(t), physics_version=v, configs=confs,
-                                runs=runs))
-    return out
+            if runs_in(v, tier_geometry(t)):
+                yield t, v, seen
+
+
+def _series(t, v, **payload) -> dict:
+    return dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3, geometry=tier_geometry(t),
+                physics_version=v, **payload)
 
 
 def _config_key(c) -> tuple:
@@ -332,37 +322,46 @@ def _config_key(c) -> tuple:
     return (c["phi"], c["R_t_cm"] / 100, c["R_p_cm"] / 100)
 
 
+def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
+                versions=None, root: Path | None = None) -> list[dict]:
+    """Our thresholds of the configurations ``select(config)`` keeps, as series of
+    dict(tier, spacing_mm, geometry, physics_version, configs, runs): per tier, each
+    configuration at the first of ``versions`` (default: PHYSICS_VERSION, then 2) that has
+    runs of it, one series per version, so no series mixes versions and none drops a
+    configuration that only an older version has run.  ``exclude``: the tier the figure
+    already draws."""
+    out = []
+    for t, v, seen in _tier_versions(tiers, exclude, versions):
+        confs = [c for c in compare(t, root, physics_version=v)["configs"]
+                 if select(c) and _config_key(c) not in seen
+                 and (c["ours_v_grow"] is not None or c["ours_v_frag"] is not None)]
+        if confs:
+            seen |= {_config_key(c) for c in confs}
+            recs = load_records(t, root, v)
+            runs = sum(len(lattice_records(recs, _config_key(c))) for c in confs)
+            out.append(_series(t, v, configs=confs, runs=runs))
+    return out
+
+
 def near_threshold_series(configs, tiers=SERIES_TIERS, exclude: str | None = None,
                           versions=None, root: Path | None = None) -> list[dict]:
     """Our runs closest to the threshold (records.near_threshold) of each of ``configs``
     (compare() configurations) at further tiers, as series of dict(tier, spacing_mm,
-    geometry, physics_version, pairs, runs): per tier, each configuration at the first of
-    ``versions`` (PHYSICS_VERSION, then 2) with runs of it, one series per version."""
-    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    geometry, physics_version, pairs, runs), each configuration at the first version with
+    runs of it (as :func:`tier_series`)."""
     out = []
-    for t in tiers:
-        if exclude is not None and tier_name(t) == tier_name(exclude):
-            continue
-        seen = set()
-        for v in versions:
-            if not runs_in(v, tier_geometry(t)):
-                continue
-            recs = load_records(t, root, v)
-            pairs = []
-            for c in configs:
-                key = _config_key(c)
-                if key in seen:
-                    continue
-                p = near_threshold(recs, key)
-                if p["growth"] is not None or p["fragmentation"] is not None:
-                    pairs.append(p)
-                    seen.add(key)
-            if pairs:
-                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
-                                geometry=tier_geometry(t), physics_version=v, pairs=pairs,
-                                runs=sum((p["growth"] is not None) + (p["fragmentation"]
-                                                                     is not None)
-                                         for p in pairs)))
+    for t, v, seen in _tier_versions(tiers, exclude, versions):
+        recs = load_records(t, root, v)
+        pairs = []
+        for key in (_config_key(c) for c in configs):
+            p = near_threshold(recs, key) if key not in seen else None
+            if p and (p["growth"] is not None or p["fragmentation"] is not None):
+                pairs.append(p)
+                seen.add(key)
+        if pairs:
+            runs = sum((p["growth"] is not None) + (p["fragmentation"] is not None)
+                       for p in pairs)
+            out.append(_series(t, v, pairs=pairs, runs=runs))
     return out
 
 
@@ -370,53 +369,35 @@ def config_series(configs, tiers=SERIES_TIERS, exclude: str | None = None, versi
                   root: Path | None = None) -> list[dict]:
     """Every finished run of each of ``configs`` ((phi, R_t, R_p) in metres) on the paper's
     lattice at further tiers, as series of dict(tier, spacing_mm, geometry,
-    physics_version, runs, records) with ``records`` the runs' record_row dicts sorted by v: per
-    tier, each configuration at the first of ``versions`` (PHYSICS_VERSION, then 2) with
-    runs of it."""
+    physics_version, runs, records) with ``records`` the runs' record_row dicts sorted by v,
+    each configuration at the first version with runs of it (as :func:`tier_series`)."""
     from .records import record_row
-    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
     out = []
-    for t in tiers:
-        if exclude is not None and tier_name(t) == tier_name(exclude):
-            continue
-        seen = set()
-        for v in versions:
-            if not runs_in(v, tier_geometry(t)):
-                continue
-            recs = load_records(t, root, v)
-            rows = []
-            for c in configs:
-                mine = lattice_records(recs, tuple(c))
-                if mine and tuple(c) not in seen:
-                    seen.add(tuple(c))
-                    rows += [record_row(r) for _, r in sorted(mine.items(), key=lambda kv: kv[0].v)]
-            if rows:
-                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
-                                geometry=tier_geometry(t), physics_version=v, runs=len(rows),
-                                records=rows))
+    for t, v, seen in _tier_versions(tiers, exclude, versions):
+        recs = load_records(t, root, v)
+        rows = []
+        for c in map(tuple, configs):
+            mine = lattice_records(recs, c) if c not in seen else {}
+            if mine:
+                seen.add(c)
+                rows += [record_row(r) for _, r in sorted(mine.items(), key=lambda kv: kv[0].v)]
+        if rows:
+            out.append(_series(t, v, runs=len(rows), records=rows))
     return out
 
 
 def row_series(select, tiers=SERIES_TIERS, exclude: str | None = None, versions=None,
                root: Path | None = None) -> list[dict]:
     """The simulated table rows ``select(row)`` keeps (compare()['rows']) at further tiers,
-    as series of dict(tier, spacing_mm, geometry, physics_version, rows): per tier, each
-    row at the first of ``versions`` (PHYSICS_VERSION, then 2) that simulated it."""
-    versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    as series of dict(tier, spacing_mm, geometry, physics_version, rows), each row at the
+    first version that simulated it (as :func:`tier_series`)."""
     out = []
-    for t in tiers:
-        if exclude is not None and tier_name(t) == tier_name(exclude):
-            continue
-        seen = set()
-        for v in versions:
-            if not runs_in(v, tier_geometry(t)):
-                continue
-            rows = [r for r in compare(t, root, physics_version=v)["rows"]
-                    if r["ours"] is not None and select(r) and r["name"] not in seen]
-            if rows:
-                seen |= {r["name"] for r in rows}
-                out.append(dict(tier=tier_name(t), spacing_mm=tier_spacing(t) * 1e3,
-                                geometry=tier_geometry(t), physics_version=v, rows=rows))
+    for t, v, seen in _tier_versions(tiers, exclude, versions):
+        rows = [r for r in compare(t, root, physics_version=v)["rows"]
+                if r["ours"] is not None and select(r) and r["name"] not in seen]
+        if rows:
+            seen |= {r["name"] for r in rows}
+            out.append(_series(t, v, rows=rows))
     return out
 
 
