@@ -251,7 +251,8 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, ki
     physics says so, to j.  Each chunk of particles (one per thread) accumulates into its
     own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.columns; only the
     rows [bounds[t], reach[t]) it writes, see :func:`chunk_reach`), so no atomics are
-    needed; a second parallel pass sums the buffers and evaluates the deviatoric rate.  One long kernel on purpose: it is the hot loop, and every split would cost another
+    needed; a second parallel pass sums the buffers and evaluates the deviatoric rate.
+    One long kernel on purpose: it is the hot loop, and every split would cost another
     pass over the pairs or a heap temporary per particle."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1

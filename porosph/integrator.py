@@ -121,6 +121,11 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, csig, sigm
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
 
 
+#: C_a of the acceleration limit dt <= C_a sqrt(h / |a|_max) (with the signal-speed limit
+#: dt <= cfl h / v_sig,max, NumericalSettings.cfl)
+ACCELERATION_CFL = 0.25
+
+
 @nb.njit(cache=True)
 def _step_limits(vsig, acc):
     """max_i v_sig,i and max_i |a_i|^2 in one pass (the time-step limits), with the
@@ -273,12 +278,17 @@ class Integrator:
         if self.nlist.needs_rebuild(self.P.x):
             order = self.nlist.rebuild(self.P.x)
             self._bounds = None
-            self.P.permute(order)
-            for name in ("acc", "drho", "ds", "dus", "dua", "p", "regime"):
-                setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-            kind, k = self.dt_limit  # the limiting particle under its new index
-            if k >= 0:
-                self.dt_limit = (kind, int(np.flatnonzero(order == k)[0]))
+            self._apply_order(order)
+
+    def _apply_order(self, order):
+        """Re-sort the particles and every per-particle rate by ``order`` (a rebuild's
+        permutation); the limiting particle of dt_limit keeps its identity."""
+        self.P.permute(order)
+        for name in self._RATES:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+        kind, k = self.dt_limit
+        if k >= 0:
+            self.dt_limit = (kind, int(np.flatnonzero(order == k)[0]))
 
     def _evaluate(self, v, rho, s):
         """Rates at the current positions for the given (predicted) v, rho, S."""
@@ -387,11 +397,7 @@ class Integrator:
         # the state is permuted as at any rebuild (the same physics, other summation order)
         order = self.nlist.rebuild(np.ascontiguousarray(d["x_built"]))
         if not np.array_equal(order, np.arange(self.P.n)):
-            self.P.permute(order)
-            for name in self._RATES:
-                val = getattr(self, name)
-                if isinstance(val, np.ndarray) and val.shape[:1] == (self.P.n,):
-                    setattr(self, name, np.ascontiguousarray(val[order]))
+            self._apply_order(order)
         self._bounds = None
         t, steps, dt, builds = d["clock"]
         self.t, self.steps, self.dt = float(t), int(steps), float(dt)
@@ -409,8 +415,8 @@ class Integrator:
         dt = st.cfl * self.h / vmax
         self.dt_limit = ("signal", int(iv))
         amax = math.sqrt(a2max)
-        if amax > 0.0 and 0.25 * math.sqrt(self.h / amax) < dt:
-            dt = 0.25 * math.sqrt(self.h / amax)
+        if amax > 0.0 and ACCELERATION_CFL * math.sqrt(self.h / amax) < dt:
+            dt = ACCELERATION_CFL * math.sqrt(self.h / amax)
             self.dt_limit = ("acceleration", int(ia))
         if st.approach_cfl > 0.0:
             va = approach_speed(self.P.v)

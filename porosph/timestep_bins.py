@@ -1,7 +1,7 @@
 """What individual (hierarchical, power-of-two) time steps could gain over the global step.
 
 Each particle's own limit is the global rule applied to it alone: dt_i = min(C h / v_sig,i,
-0.25 sqrt(h / |a_i|)) (porosph.integrator.Integrator.timestep). In a block scheme (as in
+C_a sqrt(h / |a_i|)) (porosph.integrator.Integrator.timestep, ACCELERATION_CFL). In a block scheme (as in
 GADGET and SWIFT) particle i steps with dt_min 2^k_i, k_i = floor(log2(dt_i / dt_min)), and
 costs 2^-k_i of a global step; with the usual limiter (Saitoh & Makino 2009) no particle's
 bin exceeds a neighbour's by more than one.  The work fraction mean_i 2^-k_i bounds the gain
@@ -13,12 +13,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .integrator import ACCELERATION_CFL
+
 
 def particle_limits(vsig: np.ndarray, acc: np.ndarray, h: float, cfl: float) -> np.ndarray:
     """dt_i of every particle: the signal-speed and acceleration limits of the global rule."""
     a = np.sqrt((acc * acc).sum(axis=1))
     with np.errstate(divide="ignore"):
-        t_a = np.where(a > 0, 0.25 * np.sqrt(h / np.where(a > 0, a, 1.0)), np.inf)
+        t_a = np.where(a > 0, ACCELERATION_CFL * np.sqrt(h / np.where(a > 0, a, 1.0)), np.inf)
     return np.minimum(cfl * h / vsig, t_a)
 
 
