@@ -22,25 +22,35 @@ from pathlib import Path
 
 import numba
 
-from porosph import correction, equations, integrator, physics
-from porosph.replication import Scenario, scene_of
-from porosph.solver import solver_for
+from porosph import correction, equations, integrator, physics, symmetry
+from porosph.replication import Scenario, scene_of, tier_geometry
+from porosph.solver import solver_class
 
 #: the parts of a step that profile() times (module attributes step() looks up per call)
 _MODULE_PARTS = ((integrator, ("_kick", "_drift", "_predict", "_commit", "_project")),
                  (equations, ("rates_half", "rates")), (correction, ("correction_half",
-                                                                     "correction_full")))
+                                                                     "correction_full")),
+                 # the quarter solver's own parts (its list build, mirror images)
+                 (symmetry, ("cell_order", "build_list", "pack_images", "mirror_tensor_rows",
+                             "reflect_across")))
 _LABELS = {"rates_half": "pair loop (rates_half)", "rates": "pair loop (rates)",
+           "cell_order": "ghost list: cell sort", "build_list": "ghost list: build",
            "correction_half": "correction (half)", "correction_full": "correction (full)"}
 
 
-def collision_solver(tier: str, version: int, curve: str = "rows"):
-    """The reference collision's solver at ``tier`` under a physics version, its neighbour
-    list ordered along ``curve``."""
-    scene = scene_of(Scenario(0.35, 0.10, 0.06, 12.5), tier)
-    it = solver_for(scene, physics.frozen_settings(version), physics.frozen_material(version))
+def collision_solver(tier: str, version: int, curve: str = "rows", pairs: str | None = None):
+    """The reference collision's solver at ``tier`` under a physics version (the
+    axis-centred lattice for quarter tiers q<k>), its neighbour list ordered along
+    ``curve``; ``pairs``: the solver's pair-list form ('half' | 'full'; default its own)."""
+    anchor = "centred" if tier_geometry(tier) == "quarter" else "corner"
+    scene = scene_of(Scenario(0.35, 0.10, 0.06, 12.5, anchor=anchor), tier)
+    kw = {} if pairs is None else dict(pairs=pairs)
+    it = solver_class(scene.geometry)(scene.particles, scene.spacing,
+                                      physics.frozen_settings(version),
+                                      material=physics.frozen_material(version), **kw)
     it.nlist.curve = curve
     it.nlist.offsets = None  # the first step rebuilds along that curve
+    it._built = None  # (ghost-list solvers)
     return it
 
 
@@ -78,12 +88,14 @@ def profile(it, steps: int, warmup: int = 20) -> dict:
             setattr(mod, name, fn)
         del it.nlist.rebuild, it.nlist.needs_rebuild
     n = it.P.n
+    n_body = it.state()[0].n  # the whole body (4 n for the quarter solver)
     builds = it.nlist.builds - b0
     pair = sum(s for k, s in T.items() if k.startswith("pair loop"))
-    return dict(n=n, steps=steps, threads=numba.get_num_threads(),
+    return dict(n=n, n_body=n_body, steps=steps, threads=numba.get_num_threads(),
                 rebuild_every_steps=steps / max(builds, 1),
                 list_entries_per_particle=it.nlist.indices.size / n,
                 ms_per_step=wall / steps * 1e3, updates_per_s=n * steps / wall,
+                body_updates_per_s=n_body * steps / wall,
                 pair_loop_updates_per_s=n * steps / pair if pair else None,
                 shares={k: v / wall for k, v in T.items()})
 

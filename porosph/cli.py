@@ -99,8 +99,8 @@ def _check_run_args(args):
         except RuntimeError as e:
             raise ValueError(f"--device gpu: {e}") from None
     if args.checkpoint is not None and not cls.checkpointable:
-        raise ValueError(f"--checkpoint: checkpoints are implemented for 3-D scenes only, "
-                         f"not --geometry {args.geometry}")
+        raise ValueError(f"--checkpoint: checkpoints are implemented for 3-D and quarter "
+                         f"scenes only, not --geometry {args.geometry}")
     check_run_options(args.t_end, args.check_interval, snap, args.snapshot_interval,
                       args.max_wall, 1.0, args.checkpoint)
 

@@ -367,8 +367,8 @@ class Integrator:
     def require_checkpointable(self) -> None:
         """Refuse (ValueError) where checkpoint_state would not hold the whole state."""
         if not self.checkpointable:
-            raise ValueError(f"checkpoints are implemented for 3-D scenes only, not "
-                             f"{type(self).__name__}")
+            raise ValueError(f"checkpoints are implemented for 3-D and quarter scenes only, "
+                             f"not {type(self).__name__}")
 
     def checkpoint_state(self) -> dict:
         """Everything the next step reads, as plain arrays: the particles, the rates of the

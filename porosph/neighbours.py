@@ -258,6 +258,24 @@ def build_list(x_sorted: np.ndarray, keys_sorted: np.ndarray, dims, r_list: floa
 
 
 @nb.njit(cache=True)
+def pairs_touching(offsets, nbrs, keep):
+    """The CSR list without the pairs in which neither particle is ``keep``-marked (e.g.
+    pairs of two mirror ghosts, whose sums nobody reads); rows keep their order."""
+    n = offsets.shape[0] - 1
+    offs = np.zeros(n + 1, np.int64)
+    idx = np.empty(offsets[n], np.int32)
+    k = 0
+    for i in range(n):
+        for e in range(offsets[i], offsets[i + 1]):
+            j = nbrs[e]
+            if keep[i] or keep[j]:
+                idx[k] = j
+                k += 1
+        offs[i + 1] = k
+    return offs, idx[:k].copy()
+
+
+@nb.njit(cache=True)
 def max_displacement(x, x0):
     """Largest displacement since the build, after removing the best common translation.
 

@@ -412,7 +412,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     Every stop reason is one of porosph.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
     'gpu' for the 3-D pair loop on a CUDA GPU (porosph.gpu).
 
-    ``checkpoint_path`` (3-D scenes): the run's whole state is written there (atomically)
+    ``checkpoint_path`` (3-D and quarter scenes): the run's whole state is written there (atomically)
     every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
     ``stop_after_steps`` of this call (stop_reason 'paused'); a run started with an
     existing checkpoint continues from it bit for bit (wall_s counts every part); the file
@@ -428,8 +428,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     cls = solver_class(scene.geometry, device)  # an unknown device or geometry: refused here
     if ckpt:  # refuse now, not at the first save ten minutes in
         if not cls.checkpointable:
-            raise ValueError(f"checkpoint_path: checkpoints are implemented for 3-D scenes "
-                             f"only, not geometry={scene.geometry!r}")
+            raise ValueError(f"checkpoint_path: checkpoints are implemented for 3-D and quarter "
+                             f"scenes only, not geometry={scene.geometry!r}")
     check_stop_after_steps(stop_after_steps, ckpt is not None)
     run = _Run(scene, settings, material or MaterialVariant(), rule or DecisionRule(), t_end,
                check_interval, stop_on_fragmentation, early_stop, link_factor, max_wall_s,

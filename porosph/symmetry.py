@@ -9,19 +9,23 @@ simulated; particles within list range of a plane see its mirror images (ghosts)
 * across y = 0:  y, v_y, S_xy, S_yz change sign;
 * across both:   x, y, v_x, v_y, S_xz, S_yz change sign (S_xy is even).
 
-The pair loop is the 3-D one (gather form over the quarter plus ghosts); outcome analysis,
-energies and snapshots see the full body rebuilt from the four images
-(:meth:`MirrorIntegrator.state`), so a record is the same record a full run would write.
+The pair loop is the 3-D one over the quarter plus ghosts: by default the half list (each
+pair once, as the full 3-D solver), or ``pairs="full"`` (gather form, particle rows only);
+the two differ in summation order only.  Outcome analysis, energies and snapshots see the
+full body rebuilt from the four images (:meth:`MirrorIntegrator.state`), so a record is the
+same record a full run would write.
 The corner-anchored lattice of the paper has no such symmetry and always runs in full.
 """
 from __future__ import annotations
+
+from dataclasses import fields
 
 import numba as nb
 import numpy as np
 
 from . import correction, equations
 from .integrator import Integrator
-from .neighbours import build_list, cell_order, max_displacement_axial
+from .neighbours import build_list, cell_order, max_displacement_axial, pairs_touching
 from .particles import Particles
 
 # sign of [x, y, z] and of S [xx, yy, zz, xy, xz, yz] under each image (0: the particle)
@@ -110,17 +114,21 @@ class GhostIntegrator(Integrator):
     """Base of the solvers that simulate part of a mirror-symmetric scene: the neighbour
     list covers the simulated particles and their mirror ghosts (rebuilt when a particle
     moved more than skin/2 or was reflected back across a plane).  Subclasses name their
-    ``mirror_axes`` and set up their buffers in ``_on_rebuild``; after a rebuild, ``_src``
-    and ``_image`` give the source particle and the image (0: the particle itself, k:
+    ``mirror_axes`` and the list forms their pair loops have (``pair_forms``, the default
+    first), and set up their buffers in ``_on_rebuild``; after a rebuild, ``_src`` and
+    ``_image`` give the source particle and the image (0: the particle itself, k:
     ``POS_SIGN[k]``) of every row of the sorted list."""
 
     mirror_axes: tuple = ()
-    checkpointable = False  # the ghost list and its anchors are not in checkpoint_state
+    pair_forms: tuple = ("full",)
+    checkpointable = False  # subclasses whose state is all in checkpoint_state set True
 
-    def __init__(self, particles, spacing, settings=None, **kw):
-        if kw.get("pairs", "full") != "full":
-            raise ValueError(f"pairs must be 'full' for {type(self).__name__}")
-        kw["pairs"] = "full"
+    def __init__(self, particles, spacing, settings=None, pairs=None, **kw):
+        pairs = self.pair_forms[0] if pairs is None else pairs
+        if pairs not in self.pair_forms:
+            raise ValueError(f"pairs={pairs!r} is not available in {type(self).__name__}: "
+                             f"valid {list(self.pair_forms)}")
+        kw["pairs"] = pairs
         if settings is not None and settings.artificial_stress > 0:
             raise ValueError(f"artificial_stress={settings.artificial_stress} is not available in "
                              f"{type(self).__name__}: valid there is 0 (3-D Integrator only)")
@@ -138,27 +146,53 @@ class GhostIntegrator(Integrator):
         for axis in self.mirror_axes:
             flipped += reflect_across(P.x, P.v, P.s, axis)
         self.reflections += flipped
-        nl = self.nlist
         if (self._built is not None and not flipped
-                and max_displacement_axial(P.x, self._built) <= 0.5 * nl.skin):
+                and max_displacement_axial(P.x, self._built) <= 0.5 * self.nlist.skin):
             return
-        near = [P.x[:, a] < nl.r_list for a in self.mirror_axes]
-        src = [np.arange(P.n)] + [np.flatnonzero(c) for c in near]
+        self._build_list(P.x)
+        self.nlist.builds += 1
+
+    def _build_list(self, x):
+        """The list of the particles at positions ``x`` and their ghosts (``x`` is kept as
+        the build's anchor); the same ``x`` always gives the same list."""
+        nl = self.nlist
+        near = [x[:, a] < nl.r_list for a in self.mirror_axes]
+        src = [np.arange(len(x))] + [np.flatnonzero(c) for c in near]
         if len(near) == 2:
             src.append(np.flatnonzero(near[0] & near[1]))
         image = np.concatenate([np.full(len(a), k, np.int64) for k, a in enumerate(src)])
         src = np.concatenate(src)
-        X = P.x[src] * POS_SIGN[image]
+        X = x[src] * POS_SIGN[image]
         order, keys, dims = cell_order(X, nl.r_list, nl.curve)
         self._src = np.ascontiguousarray(src[order])
         self._image = np.ascontiguousarray(image[order])
         nl.offsets, nl.indices, nl.scratch = build_list(
-            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, False, nl.scratch,
+            np.ascontiguousarray(X[order]), keys, dims, nl.r_list, nl.half, nl.scratch,
             nl.curve)
-        nl.builds += 1
-        self._built = P.x.copy()
-        self.ghost_count = len(src) - P.n
+        if nl.half:  # a pair of two ghosts adds only to ghost rows, which are dropped
+            nl.offsets, nl.indices = pairs_touching(nl.offsets, nl.indices,
+                                                    self._image == 0)
+        self._built = x.copy()
+        nl.x_built = self._built  # the anchor a checkpoint keeps
+        self.ghost_count = len(src) - len(x)
         self._on_rebuild(len(src))
+
+    def restore_state(self, d) -> None:
+        """Continue from :meth:`checkpoint_state` bit for bit: the particles keep their
+        order (only the list rows are sorted), and the list is rebuilt from the anchor of
+        the last build."""
+        self.require_checkpointable()
+        if d["P_x"].shape != self.P.x.shape:
+            raise ValueError(f"checkpoint of {d['P_x'].shape[0]} particles, scene has "
+                             f"{self.P.n}")
+        for f in fields(self.P):
+            setattr(self.P, f.name, np.ascontiguousarray(d[f"P_{f.name}"]))
+        for k in self._RATES:
+            setattr(self, k, np.ascontiguousarray(d[k]))
+        self._build_list(np.ascontiguousarray(d["x_built"]))
+        t, steps, dt, builds = d["clock"]
+        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
+        self.nlist.builds = int(builds)
 
 
 class MirrorIntegrator(GhostIntegrator):
@@ -166,6 +200,8 @@ class MirrorIntegrator(GhostIntegrator):
     with two mirror planes (see the module docstring); same scheme and material model."""
 
     mirror_axes = (0, 1)
+    pair_forms = ("half", "full")
+    checkpointable = True
 
     def state(self):
         """(full body, its pressures) rebuilt from the four images."""
@@ -182,6 +218,12 @@ class MirrorIntegrator(GhostIntegrator):
         self._Cc = np.zeros((m if self.settings.gradient_correction else 1, 6))
         self._out = dict(acc=np.zeros((m, 3)), drho=np.zeros(m), ds=np.zeros((m, 6)),
                          dus=np.zeros(m), dua=np.zeros(m), vsig=np.zeros(m))
+        if self.pairs == "half":  # per-thread buffers over all rows, zeroed by the kernels
+            nchunk = max(1, nb.get_num_threads())
+            self._buf = np.empty((nchunk, m, equations.BUF_WIDTH))
+            self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
+            self._reach = equations.chunk_reach(self.nlist.offsets, self.nlist.indices,
+                                                self._bounds)
 
     def _evaluate(self, v, rho, s):
         P, st = self.P, self.settings
@@ -191,17 +233,32 @@ class MirrorIntegrator(GhostIntegrator):
         np.take(self._s_y, self._src, axis=0, out=self._sc)
         np.take(self._mu, self._src, out=self._muc)
         np.take(self.csig, self._src, out=self._csc)
+        offs, nbrs = self.nlist.offsets, self.nlist.indices
         real = self._image == 0
+        half = self.pairs == "half"
+        if half and self._buf.shape[0] != max(1, nb.get_num_threads()):
+            self._on_rebuild(self._Dc.shape[0])  # the thread count changed: new chunks
         corrected = st.gradient_correction
-        if corrected:  # the particles' matrices, then their images' (C is a tensor)
-            correction.correction_full(self._Dc, self.nlist.offsets, self.nlist.indices,
-                                      self.h, self.kind, real, self._Cc)
+        # the particles' correction matrices, then their images' (C is a tensor); in the
+        # half list the ghost rows' own sums are incomplete and are overwritten so too
+        if corrected and half:
+            correction.correction_half(self._Dc, offs, nbrs, self._bounds, self._reach,
+                                      self.h, self.kind, self._buf, self._Cc)
+        elif corrected:
+            correction.correction_full(self._Dc, offs, nbrs, self.h, self.kind, real,
+                                      self._Cc)
+        if corrected:
             mirror_tensor_rows(self._Cc, self._real_row, self._src, self._image, S_SIGN)
         o = self._out
-        equations.rates(self._Dc, self._sc, self._muc, self._csc, self._Cc, corrected,
-                        self.nlist.offsets, self.nlist.indices, self.h, self.kind,
-                        st.alpha, st.beta, o["acc"], o["drho"], o["ds"], o["dus"],
-                        o["dua"], o["vsig"], real)
+        if half:  # ghost rows accumulate too (their pairs with particles); they are dropped
+            equations.rates_half(self._Dc, self._sc, self._muc, self._csc, self._Cc,
+                                 corrected, offs, nbrs, self._bounds, self._reach, self.h,
+                                 self.kind, st.alpha, st.beta, self._buf, o["acc"],
+                                 o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"])
+        else:
+            equations.rates(self._Dc, self._sc, self._muc, self._csc, self._Cc, corrected,
+                            offs, nbrs, self.h, self.kind, st.alpha, st.beta, o["acc"],
+                            o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"], real)
         rr = self._real_row
         self.acc[:] = o["acc"][rr]
         self.drho[:] = o["drho"][rr]

@@ -107,7 +107,7 @@ def test_wall_limit_counts_this_call_only(tmp_path):
 
 def test_checkpoint_refused_for_ghost_solvers(tmp_path):
     scene = collision(0.02, 0.012, 0.35, 8.0, 0.004, geometry="axisym")
-    with pytest.raises(ValueError, match="3-D scenes only"):
+    with pytest.raises(ValueError, match="3-D and quarter scenes only"):
         run_collision(scene, t_end=0.004, progress=False, checkpoint_path=tmp_path / "a.npz")
 
 
@@ -189,3 +189,22 @@ def test_keep_unfinished_keeps_a_paused_run_without_an_outcome(tmp_path):
     assert rp.load_records("x4", tmp_path / "unf")[sc]["status"] == "unfinished"
     with pytest.raises(FileNotFoundError, match="checkpoint"):
         rp.keep_unfinished(rp.Scenario(0.35, 0.10, 0.06, 9.0), "x4", root=tmp_path / "res")
+
+
+def test_quarter_checkpoint_resume_is_bit_identical(tmp_path):
+    """The quarter solver's list is rebuilt from the checkpoint's anchor: the continued
+    run is the uninterrupted one, bit for bit."""
+    def scene():
+        return collision(0.02, 0.012, 0.35, 8.0, 0.004, anchor="centred", geometry="quarter")
+    kw = dict(t_end=0.004, check_interval=0.001, progress=False, early_stop=False)
+    full = run_collision(scene(), **kw)
+    ck = tmp_path / "q.npz"
+    part = run_collision(scene(), checkpoint_path=ck, stop_after_steps=33, **kw)
+    assert part["stop_reason"] == "paused" and ck.exists()
+    done = run_collision(scene(), checkpoint_path=ck, **kw)
+    assert done["steps"] == full["steps"] and done["neighbour_builds"] == full["neighbour_builds"]
+    for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max"):
+        assert done[k] == full[k], k
+    assert done["energy"] == full["energy"]
+    for k, v in full["history"].items():
+        np.testing.assert_array_equal(done["history"][k], v, err_msg=k)

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from porosph.neighbours import CURVES, VerletList, cell_index, cell_key, max_displacement
+from porosph.neighbours import (CURVES, VerletList, build_list, cell_index, cell_key,
+                                 cell_order, max_displacement)
 
 
 @pytest.mark.parametrize("curve", list(CURVES))
@@ -104,3 +105,18 @@ def test_chunk_reach_covers_every_row_a_chunk_writes():
             written = np.concatenate([rows, nbrs])
             assert written.min() >= bounds[t]
             assert reach[t] == max(written.max() + 1, bounds[t + 1])
+
+
+def test_pairs_touching_drops_only_pairs_of_unmarked_particles():
+    from porosph.neighbours import pairs_touching
+    rng = np.random.default_rng(3)
+    x = rng.random((400, 3))
+    order, keys, dims = cell_order(x, 0.15)
+    xs = np.ascontiguousarray(x[order])
+    offs, idx = build_list(xs, keys, dims, 0.15, True)
+    keep = rng.random(400) < 0.5
+    o2, i2 = pairs_touching(offs, idx, keep)
+    want = {(i, j) for i in range(400) for j in idx[offs[i]:offs[i + 1]] if keep[i] or keep[j]}
+    got = {(i, j) for i in range(400) for j in i2[o2[i]:o2[i + 1]]}
+    assert got == want and 0 < len(got) < idx.size
+    assert all((np.diff(i2[o2[i]:o2[i + 1]]) > 0).all() for i in range(400))  # still ascending

@@ -139,3 +139,26 @@ def test_timestep_bins_summary(data):
     assert row["work_fraction"] == pytest.approx(0.6)
     assert row["gain_bound"] == pytest.approx(1.25)
     assert row["smallest_bin_share"] == pytest.approx(0.5) and row["samples"] == 2
+
+
+def test_quarter_step_speedup_against_the_full_step_of_the_same_run(data):
+    def row(tier, pairs, n, ms, label="a"):
+        return dict(tier=tier, pairs=pairs, n=n, n_body=4 * n if tier[0] == "q" else n,
+                    threads=2, physics_version=3, list_entries_per_particle=40.0,
+                    ms_per_step=ms, body_updates_per_s=1.0, label=label, provenance={})
+    write(data / "benchmarks" / "quarter_step.json",
+          dict(results=[row("x1", "half", 400, 40.0), row("q1", "half", 100, 10.0),
+                        row("q1", "full", 100, 20.0), row("q1", "half", 100, 8.0, "b")]))
+    rows = studies.quarter_step()
+    assert [r["speedup_vs_full"] for r in rows] == [1.0, 4.0, 2.0, None]  # "b": no full run
+    assert rows[1]["whole_body"] == 400 and rows[1]["solver"] == "quarter"
+
+
+def test_paper_resolution_runs_list_each_record(tmp_path):
+    from porosph import replication as rp
+    sc = rp.Scenario(0.35, 0.04, 0.02, 5.0)
+    rec = rp.run_scenario(sc, "x4", root=tmp_path, threads=1, max_wall_s=120)
+    (row,) = studies.paper_resolution_runs((0.35, 0.04, 0.02), (("x4", 3),), root=tmp_path)
+    assert row["outcome"] == ("growth" if rec["growth"] else "fragmentation")
+    assert row["steps"] == rec["steps"] and row["wall_min"] == pytest.approx(rec["wall_s"] / 60)
+    assert studies.paper_resolution_runs((0.35, 0.04, 0.02), (("x4", 2),), root=tmp_path) == []

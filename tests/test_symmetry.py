@@ -56,3 +56,32 @@ def test_quarter_record_equals_full_record():
     for k in ("m1", "m2", "n_fragments", "E_bulk", "phi_largest"):
         assert rq[k] == pytest.approx(rf[k], rel=1e-6, abs=1e-12), k
     assert rq["growth"] == rf["growth"] and rq["n_particles"] * 4 == rf["n_particles"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_quarter_half_list_equals_its_gather_form(version):
+    """The half list (default) and the gather form of the quarter solver differ in
+    summation order only, with and without the kernel-gradient correction."""
+    from porosph.physics import frozen_material, frozen_settings
+    st, mat = frozen_settings(version), frozen_material(version)
+    its = []
+    for pairs in ("half", "full"):
+        q = collision(*ARGS, anchor="centred", geometry="quarter")
+        its.append(MirrorIntegrator(q.particles, q.spacing, st, pairs=pairs, material=mat))
+    assert its[0].pairs == "half" and its[0].nlist.half and not its[1].nlist.half
+    assert its[0].nlist.indices.size < 0.6 * its[1].nlist.indices.size
+    while its[0].t < 0.006:
+        dt = its[0].timestep()
+        for it in its:
+            it.step(dt)
+    A, B = (it.P.in_original_order() for it in its)
+    assert np.abs(A.x - B.x).max() < 1e-12
+    assert np.abs(A.v - B.v).max() < 1e-10 * ARGS[3]
+    assert np.abs(A.s - B.s).max() < 1e-9 * np.abs(B.s).max()
+    assert (its[0].regime == 1).any()
+
+
+def test_quarter_refuses_an_unknown_pair_form():
+    q = collision(*ARGS, anchor="centred", geometry="quarter")
+    with pytest.raises(ValueError, match="pairs='both'.*valid \\['half', 'full'\\]"):
+        MirrorIntegrator(q.particles, q.spacing, pairs="both")

@@ -392,6 +392,53 @@ def large_n() -> list[dict] | None:
     return out
 
 
+def quarter_step() -> list[dict] | None:
+    """The quarter solver's step beside the full 3-D step (benchmarks/quarter_step.py):
+    one row per case with ms per step, the whole body's particle-updates per second (four
+    times the quarter's particles) and the speed-up over the full step of the same run and
+    spacing."""
+    rows = benchmark_rows("quarter_step")
+    if rows is None:
+        return None
+    full = {(r.get("label", ""), r["tier"][1:]): r["ms_per_step"] for r in rows
+            if r["tier"].startswith("x")}
+    out = []
+    for r in rows:
+        base = full.get((r.get("label", ""), r["tier"][1:]))
+        out.append(dict(run=r.get("label", ""), tier=r["tier"],
+                        solver="full 3-D" if r["tier"].startswith("x") else "quarter",
+                        pairs=r["pairs"], particles=r["n"], whole_body=r["n_body"],
+                        threads=r["threads"], physics=f"v{r['physics_version']}",
+                        list_entries_per_particle=r["list_entries_per_particle"],
+                        ms_per_step=r["ms_per_step"],
+                        body_updates_per_s=r["body_updates_per_s"],
+                        speedup_vs_full=base / r["ms_per_step"] if base else None))
+    return out
+
+
+def paper_resolution_runs(config=(0.35, 0.10, 0.06),
+                          tiers=(("x1", 2), ("x1", 3), ("q1", 3)), root=None) -> list[dict]:
+    """Every record of ``config`` at the paper's 2.6 mm, per (tier, physics version): the
+    full 3-D runs on the paper's lattice and the quarter runs of the axis-centred one, with
+    the outcome, when it was decided and the wall time that cost (the headline of the
+    performance chapter)."""
+    out = []
+    for tier, version in tiers:
+        recs = load_records(tier, root, physics_version=version)
+        for sc, r in sorted(recs.items(), key=lambda kv: kv[0].v):
+            if (sc.phi, sc.R_t, sc.R_p) != tuple(config) or r.get("status") != "ok":
+                continue
+            grew = bool(r["growth"])
+            out.append(dict(tier=tier, physics=f"v{version}", v=sc.v, lattice=sc.anchor,
+                            particles=r["n_particles"],
+                            outcome="growth" if grew else "fragmentation",
+                            m1_over_mt=r["m1"] / r["m_t"], t_stop_s=r["t_stop"],
+                            steps=r["steps"], wall_s=r["wall_s"],
+                            wall_min=r["wall_s"] / 60.0,
+                            threads=(r.get("provenance") or {}).get("numba_threads")))
+    return out
+
+
 def render_snapshots(scenes, tier, simulate: bool = False, versions=None):
     """Snapshot files of ``scenes`` for a render panel: of the tier's physics version
     (simulated first with ``simulate``), else of the newest older version that has one.
