@@ -292,7 +292,7 @@ class Integrator:
 
     def _evaluate(self, v, rho, s):
         """Rates at the current positions for the given (predicted) v, rho, S."""
-        P, st = self.P, self.settings
+        st = self.settings
         self.project_state(v, rho, s)
         corrected = st.gradient_correction
         if self.pairs == "full":
@@ -381,8 +381,8 @@ class Integrator:
         d["clock"] = np.array([self.t, self.steps, self.dt, self.nlist.builds], float)
         return d
 
-    def restore_state(self, d) -> None:
-        """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
+    def _restore_arrays(self, d) -> None:
+        """The particles and rates of a checkpoint (refused for another particle count)."""
         self.require_checkpointable()
         if d["P_x"].shape != self.P.x.shape:
             raise ValueError(f"checkpoint of {d['P_x'].shape[0]} particles, scene has "
@@ -391,6 +391,15 @@ class Integrator:
             setattr(self.P, f.name, np.ascontiguousarray(d[f"P_{f.name}"]))
         for k in self._RATES:
             setattr(self, k, np.ascontiguousarray(d[k]))
+
+    def _restore_clock(self, d) -> None:
+        t, steps, dt, builds = d["clock"]
+        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
+        self.nlist.builds = int(builds)
+
+    def restore_state(self, d) -> None:
+        """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
+        self._restore_arrays(d)
         # the list of the last build: its positions are cell-sorted in the current order,
         # so the rebuild's permutation is the identity and the list is the same -- unless
         # the checkpoint was written with another cell ordering (neighbours.CURVES): then
@@ -399,9 +408,7 @@ class Integrator:
         if not np.array_equal(order, np.arange(self.P.n)):
             self._apply_order(order)
         self._bounds = None
-        t, steps, dt, builds = d["clock"]
-        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
-        self.nlist.builds = int(builds)
+        self._restore_clock(d)
 
     def state(self):
         """(particles, pressures) of the whole body, for analysis and snapshots (symmetry

@@ -18,8 +18,6 @@ The corner-anchored lattice of the paper has no such symmetry and always runs in
 """
 from __future__ import annotations
 
-from dataclasses import fields
-
 import numba as nb
 import numpy as np
 
@@ -181,18 +179,9 @@ class GhostIntegrator(Integrator):
         """Continue from :meth:`checkpoint_state` bit for bit: the particles keep their
         order (only the list rows are sorted), and the list is rebuilt from the anchor of
         the last build."""
-        self.require_checkpointable()
-        if d["P_x"].shape != self.P.x.shape:
-            raise ValueError(f"checkpoint of {d['P_x'].shape[0]} particles, scene has "
-                             f"{self.P.n}")
-        for f in fields(self.P):
-            setattr(self.P, f.name, np.ascontiguousarray(d[f"P_{f.name}"]))
-        for k in self._RATES:
-            setattr(self, k, np.ascontiguousarray(d[k]))
+        self._restore_arrays(d)
         self._build_list(np.ascontiguousarray(d["x_built"]))
-        t, steps, dt, builds = d["clock"]
-        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
-        self.nlist.builds = int(builds)
+        self._restore_clock(d)
 
 
 class MirrorIntegrator(GhostIntegrator):
@@ -226,7 +215,7 @@ class MirrorIntegrator(GhostIntegrator):
                                                 self._bounds)
 
     def _evaluate(self, v, rho, s):
-        P, st = self.P, self.settings
+        st = self.settings
         self.project_state(v, rho, s)
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
         # the pair loop reads S, mu and c of the rows it evaluates, the particles themselves

@@ -249,6 +249,37 @@ def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
     return rows
 
 
+def lattice_ladder(config=(0.35, 0.10, 0.06),
+                   tiers=("x4", "q4", "x3", "x2", "q2", "x1.5", "x1", "q1"),
+                   versions=(2, 3), root=None) -> list[dict]:
+    """The threshold of ``config`` per tier, lattice and physics version: the paper's
+    corner-anchored lattice (full 3-D runs) and the axis-centred one (quarter tiers q<k>,
+    and full 3-D runs with ``anchor="centred"``), with the paper's bracket, the run count
+    and the wall time those runs cost."""
+    from .tiers import tier_geometry
+    pub = published_brackets()[tuple(config)]
+    rows = []
+    for t in tiers:
+        anchors = ("centred",) if tier_geometry(t) == "quarter" else ("corner", "centred")
+        for v in versions:
+            recs = load_records(t, root, physics_version=v)
+            for a in anchors:
+                mine = [r for s, r in recs.items() if s.config == tuple(config)
+                        and s.anchor == a and s.lattice == "cubic" and not s.jitter
+                        and not s.rotate_target and not s.rotate_projectile]
+                if not mine:
+                    continue
+                b = lattice_bracket(recs, config, anchor=a)
+                rows.append(dict(tier=t, spacing_mm=TIERS[t] * PAPER_SPACING_MM,
+                                 solver="quarter" if tier_geometry(t) == "quarter" else "full 3-D",
+                                 lattice=a, physics=f"v{v}", ours=b.describe(),
+                                 v_th=b.v_th, err=b.err, paper=pub.describe(),
+                                 dv_th=(b.v_th - pub.v_th) if b.v_th else None,
+                                 runs=len(mine),
+                                 wall_h=sum(r["wall_s"] for r in mine) / 3600.0))
+    return rows
+
+
 #: tiers searched for a record, finest first (3-D, then the fast mode at 2.6 mm)
 FINEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4", "a1")
 
