@@ -223,8 +223,8 @@ def _add_pipeline(sub):
     b.add_argument("--hi", type=float, default=None,
                    help="start bracket: a speed expected to fragment (default: published)")
     b.add_argument("--checkpoint", action="store_true",
-                   help="3-D tiers: checkpoint each run beside its record, so a bisection "
-                        "killed mid-run continues that run when started again")
+                   help="3-D and quarter tiers: checkpoint each run beside its record, so "
+                        "a bisection killed mid-run continues that run when started again")
     _add_version(b)
     b.set_defaults(func=cmd_bisect)
 

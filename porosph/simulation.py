@@ -412,8 +412,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     Every stop reason is one of porosph.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
     'gpu' for the 3-D pair loop on a CUDA GPU (porosph.gpu).
 
-    ``checkpoint_path`` (3-D and quarter scenes): the run's whole state is written there (atomically)
-    every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
+    ``checkpoint_path`` (3-D and quarter scenes): the run's whole state is written there
+    (atomically) every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
     ``stop_after_steps`` of this call (stop_reason 'paused'); a run started with an
     existing checkpoint continues from it bit for bit (wall_s counts every part); the file
     is removed when the run ends.  For runs longer than a session.  SIGINT or SIGTERM (Ctrl-C,

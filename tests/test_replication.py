@@ -300,20 +300,22 @@ def test_near_threshold_uses_the_papers_lattice_only():
     assert near["fragmentation"] is recs[S(*cfg, 20.0)]
 
 
-def test_bisection_checkpoints_its_3d_runs_only(tmp_path, monkeypatch):
-    """checkpoint=True reaches every 3-D run of a bisection (a killed ladder continues the
-    run it was in); the ghost solvers, which refuse checkpoints, run without."""
+def test_bisection_checkpoints_its_3d_and_quarter_runs_only(tmp_path, monkeypatch):
+    """checkpoint=True reaches every 3-D and quarter run of a bisection (a killed ladder
+    continues the run it was in); the axisymmetric solver, which refuses checkpoints, runs
+    without."""
     seen = []
 
     def fake_run(sc, tier, root=None, threads=None, checkpoint=False, **kw):
         seen.append((tier, checkpoint))
         return dict(status="ok", growth=sc.v < 10.2)
     monkeypatch.setattr(rp.runs, "run_scenario", fake_run)
-    for tier in ("x4", "a4"):
+    for tier in ("x4", "q4", "a4"):
+        kw = dict(anchor="centred") if tier == "q4" else {}
         res = rp.bisect_threshold((0.35, 0.10, 0.06), tier, tol=0.5, root=tmp_path,
-                                  bracket=rp.Bracket(8.0, 12.0), checkpoint=True)
+                                  bracket=rp.Bracket(8.0, 12.0), checkpoint=True, **kw)
         assert res["v_grow"] < 10.2 < res["v_frag"] and res["converged"]
-    assert {c for t, c in seen if t == "x4"} == {True}
+    assert {c for t, c in seen if t in ("x4", "q4")} == {True}
     assert {c for t, c in seen if t == "a4"} == {False}
 
 

@@ -43,10 +43,10 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     setting and material model it runs with (porosph.physics) and the records directory
     p<version> it writes to.
 
-    ``checkpoint`` (3-D tiers): keep the run's state beside the record (``<record>.ckpt.npz``,
-    not committed) and, with ``max_wall_s`` or ``stop_after_steps`` (of this call), pause
-    there instead of failing: no record is written for a paused run (status 'paused');
-    calling again continues it.
+    ``checkpoint`` (3-D and quarter tiers): keep the run's state beside the record
+    (``<record>.ckpt.npz``, not committed) and, with ``max_wall_s`` or ``stop_after_steps``
+    (of this call), pause there instead of failing: no record is written for a paused run
+    (status 'paused'); calling again continues it.
 
     ``early_stop``: stop a growth run once decided (simulation.DecisionRule); False runs
     every non-fragmenting collision to ``t_end`` (the paper's protocol, for validation).
@@ -251,9 +251,10 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max).
     ``lattice``: Scenario fields of the lattice study (lattice, anchor, rotate_*, jitter);
     ``settings``: a numerical-setting study (NumericalSettings fields; give its own root).
-    ``checkpoint`` (3-D tiers; ignored by the ghost solvers): each run keeps its state beside
-    its record, so a bisection killed mid-run (SIGTERM, a session's end) continues that run
-    where it stopped when called again, instead of starting it over."""
+    ``checkpoint`` (3-D and quarter tiers; ignored by the axisymmetric solver): each run
+    keeps its state beside its record, so a bisection killed mid-run (SIGTERM, a session's
+    end) continues that run where it stopped when called again, instead of starting it
+    over."""
     from ..scenes import validate_bodies
     phi, R_t, R_p = config
     validate_bodies(R_t, R_p, phi)
