@@ -18,10 +18,10 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from porosph import io, physics
+from porosph import physics
 from porosph.integrator import Integrator
 from porosph.scenes import block
-from step_profile import collision_solver, profile, report
+from step_profile import append_results, collision_solver, profile, report
 
 
 def cube_solver(k: int, version: int):
@@ -60,10 +60,7 @@ def main():
           f"Morton / rows: {x1['morton', 2]['updates_per_s'] / x1['rows', 2]['updates_per_s']:.2f}; "
           f"2 / 1 threads: {x1['rows', 2]['updates_per_s'] / x1['rows', 1]['updates_per_s']:.2f}")
     if a.out:
-        old = io.read_json(a.out) if a.out.exists() else dict(results=[])
-        stamp = dict(label=a.label, provenance=io.provenance())
-        old["results"].extend(dict(r, **stamp) for r in rows)
-        io.write_json_atomic(a.out, old)
+        append_results(a.out, rows, a.label)
 
 
 if __name__ == "__main__":

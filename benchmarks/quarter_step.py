@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numba
 
-from porosph import io, physics
-from step_profile import collision_solver, profile, report
+from porosph import physics
+from step_profile import append_results, collision_solver, profile, report
 
 
 def main():
@@ -53,10 +53,7 @@ def main():
               f"quarter gather {got[q, 'full']['ms_per_step']:.1f} "
               f"({full / got[q, 'full']['ms_per_step']:.2f}x)", flush=True)
     if a.out:
-        old = io.read_json(a.out) if a.out.exists() else dict(results=[])
-        stamp = dict(label=a.label, provenance=io.provenance())
-        old["results"].extend(dict(r, **stamp) for r in rows)
-        io.write_json_atomic(a.out, old)
+        append_results(a.out, rows, a.label)
 
 
 if __name__ == "__main__":

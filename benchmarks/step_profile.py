@@ -100,6 +100,16 @@ def profile(it, steps: int, warmup: int = 20) -> dict:
                 shares={k: v / wall for k, v in T.items()})
 
 
+def append_results(path: Path, rows, label: str = "") -> None:
+    """Append benchmark rows, stamped with ``label`` and the provenance, to the JSON file
+    ``path`` (its ``results`` list; created when missing), atomically."""
+    from porosph import io
+    old = io.read_json(path) if path.exists() else dict(results=[])
+    stamp = dict(label=label, provenance=io.provenance())
+    old["results"].extend(dict(r, **stamp) for r in rows)
+    io.write_json_atomic(path, old)
+
+
 def report(name: str, r: dict) -> None:
     print(f"{name}: {r['n']} particles, {r['steps']} steps, {r['threads']} thread(s), "
           f"rebuild every {r['rebuild_every_steps']:.1f} steps, "
@@ -131,11 +141,8 @@ def main():
     r = profile(collision_solver(a.tier, version, a.curve), a.steps, a.warmup)
     report(f"{a.tier} v{version} {a.curve}", r)
     if a.out:
-        from porosph import io
-        old = io.read_json(a.out) if a.out.exists() else dict(results=[])
-        old["results"].append(dict(label=a.label, tier=a.tier, physics_version=version,
-                                   curve=a.curve, **r, provenance=io.provenance()))
-        io.write_json_atomic(a.out, old)
+        append_results(a.out, [dict(tier=a.tier, physics_version=version, curve=a.curve, **r)],
+                       a.label)
 
 
 if __name__ == "__main__":
