@@ -207,15 +207,22 @@ class MirrorIntegrator(GhostIntegrator):
         self._Cc = np.zeros((m if self.settings.gradient_correction else 1, 6))
         self._out = dict(acc=np.zeros((m, 3)), drho=np.zeros(m), ds=np.zeros((m, 6)),
                          dus=np.zeros(m), dua=np.zeros(m), vsig=np.zeros(m))
-        if self.pairs == "half":  # per-thread buffers over all rows, zeroed by the kernels
-            nchunk = max(1, nb.get_num_threads())
-            self._buf = np.empty((nchunk, m, equations.BUF_WIDTH))
-            self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
-            self._reach = equations.chunk_reach(self.nlist.offsets, self.nlist.indices,
-                                                self._bounds)
+        if self.pairs == "half":
+            self._chunk(m)
+
+    def _chunk(self, m):
+        """Per-thread buffers over all m rows (zeroed by the kernels) and their row ranges."""
+        nchunk = max(1, nb.get_num_threads())
+        self._buf = np.empty((nchunk, m, equations.BUF_WIDTH))
+        self._bounds = equations.chunk_bounds(self.nlist.offsets, nchunk)
+        self._reach = equations.chunk_reach(self.nlist.offsets, self.nlist.indices,
+                                            self._bounds)
 
     def _evaluate(self, v, rho, s):
         st = self.settings
+        half = self.pairs == "half"
+        if half and self._buf.shape[0] != max(1, nb.get_num_threads()):
+            self._chunk(self._Dc.shape[0])  # the thread count changed: new chunks
         self.project_state(v, rho, s)
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
         # the pair loop reads S, mu and c of the rows it evaluates, the particles themselves
@@ -224,9 +231,6 @@ class MirrorIntegrator(GhostIntegrator):
         np.take(self.csig, self._src, out=self._csc)
         offs, nbrs = self.nlist.offsets, self.nlist.indices
         real = self._image == 0
-        half = self.pairs == "half"
-        if half and self._buf.shape[0] != max(1, nb.get_num_threads()):
-            self._on_rebuild(self._Dc.shape[0])  # the thread count changed: new chunks
         corrected = st.gradient_correction
         # the particles' correction matrices, then their images' (C is a tensor); in the
         # half list the ghost rows' own sums are incomplete and are overwritten so too

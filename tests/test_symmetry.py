@@ -85,3 +85,23 @@ def test_quarter_refuses_an_unknown_pair_form():
     q = collision(*ARGS, anchor="centred", geometry="quarter")
     with pytest.raises(ValueError, match="pairs='both'.*valid \\['half', 'full'\\]"):
         MirrorIntegrator(q.particles, q.spacing, pairs="both")
+
+
+def test_quarter_half_list_follows_a_change_of_thread_count():
+    """Steps before and after numba's thread count changes agree with the gather form."""
+    import numba
+    its = []
+    for pairs in ("half", "full"):
+        q = collision(*ARGS, anchor="centred", geometry="quarter")
+        its.append(MirrorIntegrator(q.particles, q.spacing, pairs=pairs))
+    top = numba.get_num_threads()
+    try:
+        for k in range(6):
+            numba.set_num_threads(1 if k % 2 else top)
+            dt = its[0].timestep()
+            for it in its:
+                it.step(dt)
+    finally:
+        numba.set_num_threads(top)
+    A, B = (it.P.in_original_order() for it in its)
+    assert np.abs(A.v - B.v).max() < 1e-10 * ARGS[3]
