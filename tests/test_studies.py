@@ -154,6 +154,20 @@ def test_quarter_step_speedup_against_the_full_step_of_the_same_run(data):
     assert rows[1]["whole_body"] == 400 and rows[1]["solver"] == "quarter"
 
 
+def test_reference_wall_speedup_over_the_first_run_of_each_call(data):
+    def row(tier, wall, label):
+        return dict(tier=tier, solver="full 3-D" if tier[0] == "x" else "quarter",
+                    lattice="corner" if tier[0] == "x" else "centred", physics_version=3,
+                    v=12.5, threads=2, n_body=400, outcome="fragments", m1_over_mt=0.3,
+                    t_stop=0.1, steps=100, ms_per_step=wall * 10.0, wall_s=wall,
+                    label=label, provenance={})
+    write(data / "benchmarks" / "reference_wall.json",
+          dict(results=[row("x1", 40.0, "a"), row("q1", 10.0, "a"), row("q1", 8.0, "b")]))
+    assert studies.reference_wall() is not None
+    assert [r["speedup"] for r in studies.reference_wall()] == [1.0, 4.0, 1.0]
+    assert studies.reference_wall()[1]["wall_min"] == pytest.approx(10.0 / 60.0)
+
+
 def test_paper_resolution_runs_list_each_record(tmp_path):
     from porosph import replication as rp
     sc = rp.Scenario(0.35, 0.04, 0.02, 5.0)

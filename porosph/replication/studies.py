@@ -447,6 +447,27 @@ def quarter_step() -> list[dict] | None:
     return out
 
 
+def reference_wall() -> list[dict] | None:
+    """Wall time to decision of the reference collision before (full 3-D, the paper's
+    lattice) and after (quarter, axis-centred lattice), one machine and one call
+    (benchmarks/reference_wall.py): one row per run with its outcome, steps, ms per step and
+    the speed-up over the first run of the same call."""
+    rows = benchmark_rows("reference_wall")
+    if rows is None:
+        return None
+    first: dict = {}
+    out = []
+    for r in rows:
+        base = first.setdefault(r.get("label", ""), r["wall_s"])
+        out.append(dict(run=r.get("label", ""), tier=r["tier"], solver=r["solver"],
+                        lattice=r["lattice"], physics=f"v{r['physics_version']}", v=r["v"],
+                        threads=r["threads"], whole_body=r["n_body"], outcome=r["outcome"],
+                        m1_over_mt=r["m1_over_mt"], t_stop_s=r["t_stop"], steps=r["steps"],
+                        ms_per_step=r["ms_per_step"], wall_s=r["wall_s"],
+                        wall_min=r["wall_s"] / 60.0, speedup=base / r["wall_s"]))
+    return out
+
+
 def paper_resolution_runs(config=(0.35, 0.10, 0.06),
                           tiers=(("x1", 2), ("x1", 3), ("q1", 3)), root=None) -> list[dict]:
     """Every record of ``config`` at the paper's 2.6 mm, per (tier, physics version): the
