@@ -60,6 +60,13 @@ def classify(m1: float, m2: float, m_t: float, m_p: float) -> dict:
                 neutral=bool(abs(m1 - m_t) <= tol and abs(m2 - m_p) <= tol))
 
 
+def outcome_class(growth: bool, neutral: bool) -> str:
+    """The paper's three outcome classes (its gain/loss/neutral sketch): a neutral
+    (bouncing) outcome is 'neutral' even with some mass transfer, else 'gain' on growth,
+    'loss' otherwise."""
+    return "neutral" if neutral else ("gain" if growth else "loss")
+
+
 def touches_axis(x: np.ndarray, link: float) -> np.ndarray:
     """Axisymmetric rings whose fragment can contain the axis (r below half a link length),
     the ``on_axis`` mask of :func:`bulk_kinetic_energy`."""

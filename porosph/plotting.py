@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import material as M
+from .diagnostics import outcome_class
 
 
 def strengths_figure(phi=None, ax=None):
@@ -221,19 +222,16 @@ def outcome_map_figure(rows, ax=None, offset=0.004, series=(), tier_label=None):
     one more offset to the right with its marker (TIER_MARKERS).
     ``rows``: replication.compare()['rows']."""
     fig, ax = _axes(ax, figsize=(8, 5.2))
-
-    def cls(growth, neutral):
-        return "neutral" if neutral else ("gain" if growth else "loss")
     colour = {"gain": "tab:green", "loss": "tab:red", "neutral": "tab:blue"}
     for r in rows:
-        c = cls(r["published"], r["published_neutral"])
+        c = outcome_class(r["published"], r["published_neutral"])
         ax.plot([r["phi"]], [r["v_ms"]], "s", color=colour[c], mfc=colour[c], ms=6)
     every = [("o", rows)] + [(TIER_MARKERS.get(s["tier"], "h"), s["rows"]) for s in series]
     for k, (mk, rs) in enumerate(every):
         for r in rs:
             if r["ours"] is None:
                 continue
-            c = cls(r["ours"], bool(r["ours_neutral"]))
+            c = outcome_class(r["ours"], bool(r["ours_neutral"]))
             ax.plot([r["phi"] + (k + 1) * offset], [r["v_ms"]], mk, color=colour[c],
                     mfc="white", ms=7)
     for c, col in colour.items():

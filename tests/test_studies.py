@@ -176,3 +176,27 @@ def test_paper_resolution_runs_list_each_record(tmp_path):
     assert row["outcome"] == ("growth" if rec["growth"] else "fragmentation")
     assert row["steps"] == rec["steps"] and row["wall_min"] == pytest.approx(rec["wall_s"] / 60)
     assert studies.paper_resolution_runs((0.35, 0.04, 0.02), (("x4", 2),), root=tmp_path) == []
+
+
+def test_drop_scenes_give_each_tier_and_version_its_own_column(tmp_path):
+    """The drop-scene table: the paper's outcome class where it has the run, ours from the
+    record of each (tier, version) column, with the record's largest phi, and "—" where
+    either side has no run."""
+    import shutil
+    from porosph import replication as rp
+    name = "10cm-6cm-40pc-2ms_d10.4mm.json"
+    src = rp.record_dir("x4", physics_version=3) / name
+    d = rp.record_dir("x4", tmp_path, 3)
+    d.mkdir(parents=True)
+    shutil.copy(src, d / name)
+    rec = json.loads(src.read_text())
+    rows = studies.drop_scenes(phis=(0.39, 0.40), speeds=(2.0,),
+                               columns=(("x4", 3), ("x3", 3)), root=tmp_path)
+    assert [r["scene"] for r in rows] == ["10cm-6cm-39%-2m/s", "10cm-6cm-40%-2m/s"]
+    assert rows[0]["paper"] == "—" and rows[0]["v3 x4"] == "—"
+    # the paper's 40 % at 2 m/s gains mass but is marked neutral (a rebound with transfer)
+    assert rows[1]["paper"] == "neutral"
+    ours = rows[1]["v3 x4"]
+    assert rec["growth"] and not rec["neutral"] and ours.startswith("gain;")
+    assert f"φ_max {max(rec['history']['phi_max']):.3f}" in ours
+    assert rows[1]["v3 x3"] == "—"

@@ -9,10 +9,11 @@ import json
 
 import numpy as np
 
+from ..diagnostics import outcome_class
 from ..material import bulk_modulus
 from ..stop_rules import DecisionRule
 from .ci import validate_early_stop
-from .published import published_brackets, published_runs
+from .published import Scenario, published_brackets, published_runs
 from .records import data_root, lattice_bracket, load_records, study_root
 from .tiers import PAPER_SPACING_MM, TIERS
 
@@ -277,6 +278,38 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
                                  dv_th=(b.v_th - pub.v_th) if b.v_th else None,
                                  runs=len(mine),
                                  wall_h=sum(r["wall_s"] for r in mine) / 3600.0))
+    return rows
+
+
+def drop_scenes(phis=(0.37, 0.40, 0.45, 0.50), speeds=(1.0, 2.0, 2.5, 5.0),
+                columns=(("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3)), config=(0.10, 0.06),
+                root=None) -> list[dict]:
+    """The scenes of the drop at phi ~ 37 % (R_t, R_p = ``config``): one row per (phi, v),
+    the paper's outcome where it has the run ("—" where not), and per (tier, version) in
+    ``columns`` our outcome (diagnostics.outcome_class: gain / neutral / loss), the largest
+    filling factor reached and the largest mass fraction above phi = 0.55 ("—": no
+    record; records older than the phi_max history give the outcome only)."""
+    pub = {r["scenario"]: r for r in published_runs()}
+    recs = {(t, v): load_records(t, root, physics_version=v) for t, v in columns}
+    rows = []
+    for phi in phis:
+        for v in speeds:
+            sc = Scenario(phi, config[0], config[1], v)
+            p = pub.get(sc)
+            row = dict(scene=sc.name,
+                       paper=outcome_class(p["growth"], p["neutral"]) if p else "—")
+            for t, ver in columns:
+                r = recs[t, ver].get(sc)
+                if r is None or r.get("status") != "ok":
+                    row[f"v{ver} {t}"] = "—"
+                    continue
+                out = outcome_class(r["growth"], bool(r.get("neutral")))
+                h = r.get("history", {})
+                if h.get("phi_max"):
+                    out += (f"; φ_max {max(h['phi_max']):.3f}; "
+                            f"above 0.55: {max(h['f_phi55']):.1%}")
+                row[f"v{ver} {t}"] = out
+            rows.append(row)
     return rows
 
 
