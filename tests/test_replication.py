@@ -278,6 +278,29 @@ def test_per_tier_means_and_the_shared_set_comparison():
     assert pa.per_tier(nan) == pa.per_tier(rows) and pa.shared_comparison(nan) == sh
 
 
+def test_version_comparison_uses_the_configurations_both_versions_have():
+    """Versions are compared per tier only on the configurations both have bracketed: a
+    version whose ladder has only the easy configuration there is not credited with it."""
+    from porosph.replication import pareto as pa
+
+    def row(cfg, tier, v_th, pub=10.0, err=0.5):
+        e = None if v_th is None else abs(v_th - pub)
+        return dict(config=cfg, tier=tier, geometry="3d", v_th=v_th, v_th_pub=pub,
+                    abs_error=e, within_published=None if e is None else e <= err + 0.5)
+    v2 = [row("easy", "x2", 10.5), row("hard", "x2", 16.0), row("easy", "x4", 14.0),
+          row("hard", "x4", 18.0)]
+    v3 = [row("easy", "x2", 8.5), row("hard", "x2", None), row("easy", "x4", 13.0),
+          row("hard", "x4", 17.0), row("easy", "x1", 10.0)]
+    out = {d["tier"]: d for d in pa.version_comparison({2: v2, 3: v3})}
+    assert list(out) == ["x4", "x2"]  # x1: only v3 has it
+    assert out["x2"]["configs"] == ["easy"]
+    assert (out["x2"]["v2_mean_abs_error"], out["x2"]["v3_mean_abs_error"]) == (0.5, 1.5)
+    assert out["x2"]["v3_mean_signed_error"] == -1.5
+    assert (out["x2"]["v2_within_published"], out["x2"]["v3_within_published"]) == (1, 0)
+    assert out["x4"]["configs"] == ["easy", "hard"]
+    assert (out["x4"]["v2_mean_abs_error"], out["x4"]["v3_mean_abs_error"]) == (6.0, 5.0)
+
+
 def test_results_root_may_be_a_string(tmp_path):
     sc = rp.Scenario(0.35, 0.1, 0.06, 12.5)
     assert rp.record_path(sc, "x4", str(tmp_path)) == rp.record_path(sc, "x4", tmp_path)

@@ -135,6 +135,36 @@ def shared_comparison(rows, ladder=LADDERS["3d"]) -> list[dict]:
     return out
 
 
+def version_comparison(rows_by_version: dict, ladder=LADDERS["3d"]) -> list[dict]:
+    """Physics versions compared tier by tier on the configurations every version has
+    bracketed there (``rows_by_version``: version -> ``table`` rows).  Per tier: the shared
+    configurations, each version's mean |v_th - published| and signed mean (ours - paper)
+    over them, and how many lie within the published bracket; tiers no two versions share
+    are left out, since a mean over different sets is no comparison."""
+    err: dict = {}
+    for ver, rows in rows_by_version.items():
+        for r in rows:
+            if _known(r["abs_error"]) and r["tier"] in ladder:
+                err.setdefault(r["tier"], {}).setdefault(ver, {})[r["config"]] = r
+    out = []
+    for t in ladder:
+        by = err.get(t, {})
+        if len(by) < 2:
+            continue
+        shared = sorted(set.intersection(*(set(d) for d in by.values())))
+        if not shared:
+            continue
+        row = dict(tier=t, spacing_mm=rp.tier_spacing(t) * 1e3, configs=shared)
+        for ver in sorted(by):
+            sel = [by[ver][c] for c in shared]
+            row[f"v{ver}_mean_abs_error"] = float(np.mean([r["abs_error"] for r in sel]))
+            row[f"v{ver}_mean_signed_error"] = float(np.mean([r["v_th"] - r["v_th_pub"]
+                                                              for r in sel]))
+            row[f"v{ver}_within_published"] = sum(bool(r["within_published"] == 1) for r in sel)
+        out.append(row)
+    return out
+
+
 def tier_agreement(tiers=None, root=None, physics_version: int | None = None) -> list[dict]:
     """Outcome agreement with the tables of every table row simulated at each tier (records
     of ``physics_version``, default each tier's), and the median wall time of those runs
