@@ -139,8 +139,9 @@ def version_comparison(rows_by_version: dict, ladder=LADDERS["3d"]) -> list[dict
     """Physics versions compared tier by tier on the configurations every version has
     bracketed there (``rows_by_version``: version -> ``table`` rows).  Per tier: the shared
     configurations, each version's mean |v_th - published| and signed mean (ours - paper)
-    over them, and how many lie within the published bracket; tiers no two versions share
-    are left out, since a mean over different sets is no comparison."""
+    over them, and how many lie within the published bracket; a tier where fewer than two
+    versions have brackets, or they share none, is left out (a mean over different sets is
+    no comparison)."""
     err: dict = {}
     for ver, rows in rows_by_version.items():
         for r in rows:
