@@ -120,18 +120,26 @@ def shared_comparison(rows, ladder=LADDERS["3d"]) -> list[dict]:
     """Neighbouring tiers of ``ladder`` compared on the configurations both have bracketed.
     ``per_tier`` means are over different sets while a ladder is incomplete, and a finer tier
     that has only the easier configurations would look better than it is."""
-    err = {}
-    for r in rows:
-        if _known(r["abs_error"]) and r["tier"] in ladder:
-            err.setdefault(r["tier"], {})[r["config"]] = r["abs_error"]
-    have = [t for t in ladder if t in err]
+    by = _bracketed(rows, ladder)
+    have = [t for t in ladder if t in by]
     out = []
     for t0, t1 in zip(have, have[1:]):
-        shared = sorted(set(err[t0]) & set(err[t1]))
+        shared = sorted(set(by[t0]) & set(by[t1]))
         if shared:
             out.append(dict(coarse=t0, fine=t1, configs=shared,
-                            coarse_mean_abs_error=float(np.mean([err[t0][c] for c in shared])),
-                            fine_mean_abs_error=float(np.mean([err[t1][c] for c in shared]))))
+                            coarse_mean_abs_error=float(np.mean([by[t0][c]["abs_error"]
+                                                                 for c in shared])),
+                            fine_mean_abs_error=float(np.mean([by[t1][c]["abs_error"]
+                                                               for c in shared]))))
+    return out
+
+
+def _bracketed(rows, ladder) -> dict:
+    """``table`` rows with a two-sided threshold error, by tier (of ``ladder``) and config."""
+    out: dict = {}
+    for r in rows:
+        if _known(r["abs_error"]) and r["tier"] in ladder:
+            out.setdefault(r["tier"], {})[r["config"]] = r
     return out
 
 
@@ -142,14 +150,10 @@ def version_comparison(rows_by_version: dict, ladder=LADDERS["3d"]) -> list[dict
     over them, and how many lie within the published bracket; a tier where fewer than two
     versions have brackets, or they share none, is left out (a mean over different sets is
     no comparison)."""
-    err: dict = {}
-    for ver, rows in rows_by_version.items():
-        for r in rows:
-            if _known(r["abs_error"]) and r["tier"] in ladder:
-                err.setdefault(r["tier"], {}).setdefault(ver, {})[r["config"]] = r
+    per_ver = {ver: _bracketed(rows, ladder) for ver, rows in rows_by_version.items()}
     out = []
     for t in ladder:
-        by = err.get(t, {})
+        by = {ver: b[t] for ver, b in per_ver.items() if t in b}
         if len(by) < 2:
             continue
         shared = sorted(set.intersection(*(set(d) for d in by.values())))
