@@ -213,6 +213,27 @@ def test_early_stop_validation_flags_a_false_decision(tmp_path):
     assert not loose["summary"]["passed"] and loose["summary"]["false_decisions"] == 1
 
 
+def test_complete_replay_reads_early_stopped_runs_that_fragmented(tmp_path):
+    """An early-stopped run that fragmented recorded its whole history: the complete replay
+    tests a looser rule on it (a false decision), the default replay leaves it out, and a
+    run stopped at a growth decision stays out of both (its history ends there)."""
+    import json
+
+    from porosph.simulation import DecisionRule
+    a, b = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (11.0, 5.0))
+    _fake_record(tmp_path, a, False, 1e-4, 0.9, 30)   # quiet at 1e-4, cracks at 0.3 s
+    _fake_record(tmp_path, b, True, 1e-7, 2.0)
+    for sc, why in ((a, "fragmented"), (b, "decided")):
+        p = rp.record_path(sc, "ci", tmp_path)
+        rec = json.loads(p.read_text())
+        p.write_text(json.dumps(dict(rec, early_stop=True, stop_reason=why)))
+    loose = DecisionRule(kinetic_fraction=1e-3)
+    assert rp.validate_early_stop("ci", tmp_path, rule=loose)["summary"]["runs"] == 0
+    s = rp.validate_early_stop("ci", tmp_path, rule=loose, complete=True)["summary"]
+    assert s["runs"] == 1 and s["false_decisions"] == 1 and s["m1_changes_beyond_tol"] == 1
+    assert rp.validate_early_stop("ci", tmp_path, complete=True)["summary"]["passed"]
+
+
 def test_extrapolation_recovers_a_known_convergence_law():
     d = np.array([10.4, 7.8, 5.2, 3.9])
     v = 10.0 + 0.05 * d ** 2

@@ -40,14 +40,26 @@ def make_baseline(tier: str, scenarios, root: Path | None = None,
                 numba_threads=1)
 
 
-def decision_of(rec: dict, rule=None):
+def replayable(rec: dict, complete: bool = False) -> bool:
+    """Whether a record's history shows its whole run to a rule replayed on it: a finished
+    run with the tight-link history, run without early stop, or (``complete``) any run that
+    ended at t_end or at fragmentation (an early-stopped run that fragmented still
+    recorded every check up to it; one stopped at a growth decision did not)."""
+    if rec.get("status") != "ok" or "m1_tight" not in rec.get("history", {}):
+        return False
+    if not rec.get("early_stop", True):
+        return True
+    return complete and rec.get("stop_reason") in ("t_end", "fragmented")
+
+
+def decision_of(rec: dict, rule=None, complete: bool = False):
     """(t, m1, wall) at which ``rule`` (default: the current DecisionRule) decides growth in
-    a full-length record, replayed from its history; the wall pro rata of simulated time
-    (steps cost about the same).  None when the rule never decides or the record cannot
-    tell (early-stopped, or older than the tight-link history)."""
+    a record whose history is replayable (``replayable``; ``complete`` as there), replayed
+    from its history; the wall pro rata of simulated time (steps cost about the same).
+    None when the rule never decides or the record cannot tell."""
     from ..stop_rules import DecisionRule
     h = rec.get("history", {})
-    if rec.get("early_stop", True) or "m1_tight" not in h:
+    if not replayable(rec, complete):
         return None
     i = (rule or DecisionRule()).decide(h, rec["E_init"], rec["m_t"])
     if i is None:
@@ -65,23 +77,25 @@ def expected_wall(rec: dict) -> float:
 
 def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
                         mass_tol: float = 0.01, rule=None,
-                        physics_version: int | None = None) -> dict:
+                        physics_version: int | None = None,
+                        complete: bool = False) -> dict:
     """Check a growth-decision rule (default: simulation.DecisionRule()) against every
     full-length run of the given tiers, after the fact from each record's history: the
     rule must never decide in a run that later fragments, and m1 at the decision must be
     within ``mass_tol`` of m1 at the end.  Returns per-run rows and a summary (runs,
     decided, false decisions, worst mass change, wall time saved).  ``physics_version``:
-    whose records (default: each tier's)."""
+    whose records (default: each tier's).  ``complete``: also the early-stopped runs that
+    ended at t_end or fragmented (``replayable``), which test a rule looser than the one
+    they ran with."""
     from ..stop_rules import DecisionRule
     rule = rule or DecisionRule()
     rows = []
     for tier in ([tiers] if isinstance(tiers, str) else tiers):
         recs = load_records(tier, root, physics_version)
         for sc, r in sorted(recs.items(), key=lambda t: t[0].name):
-            if (r.get("status") != "ok" or r.get("early_stop", True)
-                    or "m1_tight" not in r.get("history", {})):
+            if not replayable(r, complete):
                 continue
-            d = decision_of(r, rule)
+            d = decision_of(r, rule, complete)
             dec = d is not None
             t_dec, w_dec = (d[0], d[2]) if dec else (None, None)
             dm = abs(d[1] - r["m1"]) / r["m1"] if dec else None
@@ -103,6 +117,7 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
                    false_decisions=sum(x["changed"] for x in rows),
                    undecided_growth=[x["name"] for x in grow if x["t_decided"] is None],
                    worst_m1_rel_change=worst, mass_tol=mass_tol,
+                   m1_changes_beyond_tol=sum(x["m1_rel_change"] > mass_tol for x in dec),
                    passed=bool(rows) and not any(x["changed"] for x in rows)
                    and (worst is None or worst <= mass_tol),
                    wall_s_full=wall_full, wall_s_early_stop=wall_es,

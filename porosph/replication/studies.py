@@ -45,6 +45,42 @@ def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), Decision
     return rows
 
 
+#: looser growth rules replayed against the rule in use (the what-we-tried appendix)
+LOOSER_RULES = tuple(DecisionRule(kinetic_fraction=k, hold=h)
+                     for k in (1e-5, 1e-4, 3e-4) for h in (0.05, 0.1, 0.2))
+
+
+def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
+                       rules=LOOSER_RULES, fine=("x2", "x1.5", "x1"), mass_tol=0.01):
+    """Each rule replayed on every record of ``tiers`` and ``versions`` whose history shows
+    the whole run (validate_early_stop with complete=True): runs, wrong decisions (growth
+    decided in a run that fragments, or m1 at the decision more than ``mass_tol`` off the
+    end) and the wall time it would save in all and at the ``fine`` tiers."""
+    rows = []
+    for rule in rules:
+        got = [dict(x, version=v) for v in versions for t in tiers
+               for x in validate_early_stop(t, rule=rule, physics_version=v,
+                                            complete=True)["rows"]]
+        dec = [x for x in got if x["t_decided"] is not None]
+        wrong = [x for x in dec if x["changed"] or x["m1_rel_change"] > mass_tol]
+
+        def saved(xs):
+            return sum(x["wall_s"] - x["wall_s_decided"] for x in xs
+                       if x["t_decided"] is not None) / 3600
+
+        fine_rows = [x for x in got if x["tier"] in fine]
+        rows.append(dict(kinetic_fraction=rule.kinetic_fraction, hold_s=rule.hold,
+                         runs=len(got), decided=len(dec), wrong=len(wrong),
+                         fragments_after=sum(x["changed"] for x in wrong),
+                         wall_h=sum(x["wall_s"] for x in got) / 3600,
+                         saved_h=saved(got),
+                         fine_wall_h=sum(x["wall_s"] for x in fine_rows) / 3600,
+                         fine_saved_h=saved(fine_rows),
+                         wrong_runs=", ".join(f"{x['tier']} v{x['version']} {x['name']}"
+                                              for x in wrong)))
+    return rows
+
+
 def early_stopped_counts(tiers, physics_version: int | None = None) -> list[dict]:
     """How many records of each tier stopped at a growth decision, per rule threshold."""
     counts: dict = {}
