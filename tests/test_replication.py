@@ -246,6 +246,14 @@ def test_extrapolation_recovers_a_known_convergence_law():
     assert p["lo"] < 10.34 < p["hi"]  # brackets widen the interval around the truth
 
 
+def test_extrapolation_without_an_admissible_fit_predicts_nothing():
+    """Thresholds that no power law v0 + C D^p with 0.25 <= p <= 6 passes through (flat,
+    then a jump) give no prediction rather than an error or a number."""
+    r = rp.extrapolate_threshold([10.4, 7.8, 5.2], [10.0, 10.0, 20.0], [1e-6] * 3, draws=20)
+    assert r["fits"] == 0 and r["dropped"] == 20
+    assert r["predictions"] == [None, None] and r["order"] is None
+
+
 def test_pareto_table_and_front_from_records(tmp_path):
     """The run-time-against-error table is recomputed from records: our bracket per tier,
     its distance from the published one, and the cost; the front keeps only the points no

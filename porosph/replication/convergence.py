@@ -16,7 +16,7 @@ def extrapolate_threshold(spacing, v_th, err, at=(0.0, PAPER_SPACING_MM), draws:
     A threshold is only known inside its bracket, so the uncertainty comes from refitting
     ``draws`` times with each v_th drawn uniformly within +-err; returns the median and the
     16/84 % quantiles of each prediction and of p (fits that fail or give p outside
-    [0.25, 6] are dropped and counted)."""
+    [0.25, 6] are dropped and counted; with none left the predictions and p are None)."""
     import warnings
 
     from scipy.optimize import OptimizeWarning, curve_fit
@@ -48,6 +48,9 @@ def extrapolate_threshold(spacing, v_th, err, at=(0.0, PAPER_SPACING_MM), draws:
             continue
         preds.append(v0 + c * at ** p)
         ps.append(p)
+    if not preds:  # no refit gave an admissible order: nothing to predict
+        return dict(at_mm=at.tolist(), predictions=[None] * len(at), order=None, fits=0,
+                    dropped=dropped)
     preds = np.array(preds)
     q = lambda a: dict(median=float(np.median(a)), lo=float(np.quantile(a, 0.16)),
                        hi=float(np.quantile(a, 0.84)))
