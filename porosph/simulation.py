@@ -255,9 +255,10 @@ class _Run:
             self.next_check += self.check_interval
         if self.stop_on_fragmentation and dg.fragmented(masses[0], self.scene.m_t):
             return "fragmented"
+        h = self.history
         self.quiet_since, done = self.rule.step(
-            self.quiet_since, integ.t, self.history["E_kin_cm"][-1], self.scene.e_init,
-            self.history["m1_tight"][-1], self.scene.m_t)
+            self.quiet_since, integ.t, self.rule.kinetic(h, -1), self.scene.e_init,
+            h["m1_tight"][-1], self.scene.m_t)
         if self.decided["t"] is None and done:
             self.decided.update(t=integ.t, m1=float(masses[0]),
                                 wall_s=time.perf_counter() - self.wall0)

@@ -15,6 +15,10 @@ STOP_REASONS = ("t_end", "paused", "interrupted", "nan", "fragmented", "decided"
 DECIDING_STOPS = ("t_end", "fragmented", "decided")
 
 
+#: the kinetic energies a DecisionRule can read (its ``energy``)
+ENERGIES = ("total", "internal")
+
+
 @dataclass(frozen=True)
 class DecisionRule:
     """When a run that has not fragmented is decided as growth (early termination).
@@ -27,11 +31,18 @@ class DecisionRule:
 
     Settled growth runs fall below 1e-5 E_init; a piece drifting off a target before it
     separates stays above (the performance chapter; validated on every full-length record
-    by replication.validate_early_stop)."""
+    by replication.validate_early_stop).
+
+    ``energy``: which kinetic energy condition (1) reads.  "total" (the rule in use): all of
+    it in the centre-of-mass frame, so ejecta flying off a settled body keep a run
+    undecided to the end.  "internal": the motion inside the bodies only, E_kin_cm minus
+    the bodies' bulk motion (history E_bulk), so separated ejecta no longer count while a
+    piece still linked to a body does (replayed on the records, not yet in use)."""
 
     kinetic_fraction: float = 1e-5
     tight_link: float = 1.5
     hold: float = 0.05
+    energy: str = "total"
 
     def __post_init__(self):
         for name, lo, hi in (("kinetic_fraction", 0.0, 1.0), ("tight_link", 0.5, 2.4),
@@ -39,10 +50,27 @@ class DecisionRule:
             v = getattr(self, name)
             if not (lo < v <= hi):
                 raise ValueError(f"{name}={v!r} is outside ({lo}, {hi}]")
+        if self.energy not in ENERGIES:
+            raise ValueError(f"energy={self.energy!r} is not one of {ENERGIES}")
+
+    def kinetic(self, history: dict, i: int):
+        """The kinetic energy condition (1) reads at check ``i`` of a history; None where
+        the history does not have it (E_bulk is recorded since the drift study)."""
+        e = history["E_kin_cm"][i]
+        if self.energy == "total":
+            return e
+        bulk = history.get("E_bulk") or []
+        b = bulk[i] if -len(bulk) <= i < len(bulk) else None
+        return None if b is None else e - b
+
+    def reads(self, history: dict) -> bool:
+        """Whether a history has what this rule reads at every check."""
+        return all(self.kinetic(history, i) is not None for i in range(len(history["t"])))
 
     def quiet(self, e_kin_cm: float, e_init: float, m1_tight: float, m_t: float) -> bool:
         """Both conditions at one check."""
-        return e_kin_cm < self.kinetic_fraction * e_init and dg.grew(m1_tight, m_t)
+        return (e_kin_cm is not None and e_kin_cm < self.kinetic_fraction * e_init
+                and dg.grew(m1_tight, m_t))
 
     def step(self, since, t: float, e_kin_cm: float, e_init: float, m1_tight: float,
              m_t: float):
@@ -61,7 +89,7 @@ class DecisionRule:
         for i, t in enumerate(history["t"]):
             if dg.fragmented(history["m1"][i], m_t):
                 return None  # fragmented first
-            since, done = self.step(since, t, history["E_kin_cm"][i], e_init,
+            since, done = self.step(since, t, self.kinetic(history, i), e_init,
                                     history["m1_tight"][i], m_t)
             if done:
                 return i

@@ -70,6 +70,28 @@ def test_decision_rule_validates_its_parameters():
     assert not r.quiet(1e-6, 1.0, 1.0, 1.0)  # a crack at the tight link: not decided
 
 
+def test_internal_energy_rule_ignores_ejecta_but_not_a_linked_piece():
+    """A settled body with ejecta flying off: the total kinetic energy stays at the
+    ejecta's 1e-4 E_init, so the rule in use never decides; the internal-energy rule
+    subtracts the bodies' bulk motion and decides.  A piece still linked to the body
+    moves inside it (no bulk motion): neither rule decides.  No E_bulk: undecidable."""
+    from porosph.simulation import DecisionRule
+    t = [0.01 * k for k in range(1, 31)]
+    inside = [10 ** (-1 - 0.3 * k) for k in range(30)]
+    ejecta = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
+                  E_kin_cm=[e + 1e-4 for e in inside], E_bulk=[1e-4] * 30)
+    total, internal = DecisionRule(), DecisionRule(energy="internal")
+    assert total.decide(ejecta, 1.0, 1.0) is None
+    i = internal.decide(ejecta, 1.0, 1.0)
+    assert i is not None and i == total.decide(dict(ejecta, E_kin_cm=inside), 1.0, 1.0)
+    linked = dict(ejecta, E_bulk=[0.0] * 30)
+    assert internal.decide(linked, 1.0, 1.0) is None
+    old = {k: v for k, v in ejecta.items() if k != "E_bulk"}
+    assert internal.kinetic(old, -1) is None and internal.decide(old, 1.0, 1.0) is None
+    with pytest.raises(ValueError, match="energy"):
+        DecisionRule(energy="bulk")
+
+
 def test_decision_from_history_matches_the_rule():
     """The after-the-fact decision used for validation: quiet for `hold` seconds, never
     after fragmentation; a kinetic-energy plateau above the threshold (a drifting piece)

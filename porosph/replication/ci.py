@@ -86,14 +86,14 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
     decided, false decisions, worst mass change, wall time saved).  ``physics_version``:
     whose records (default: each tier's).  ``complete``: also the early-stopped runs that
     ended at t_end or fragmented (``replayable``), which test a rule looser than the one
-    they ran with."""
+    they ran with.  Records without what the rule reads (DecisionRule.reads) are left out."""
     from ..stop_rules import DecisionRule
     rule = rule or DecisionRule()
     rows = []
     for tier in ([tiers] if isinstance(tiers, str) else tiers):
         recs = load_records(tier, root, physics_version)
         for sc, r in sorted(recs.items(), key=lambda t: t[0].name):
-            if not replayable(r, complete):
+            if not replayable(r, complete) or not rule.reads(r["history"]):
                 continue
             d = decision_of(r, rule, complete)
             dec = d is not None

@@ -49,18 +49,29 @@ def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), Decision
 LOOSER_RULES = tuple(DecisionRule(kinetic_fraction=k, hold=h)
                      for k in (1e-5, 1e-4, 3e-4) for h in (0.05, 0.1, 0.2))
 
+#: the rule in use beside the same thresholds on the bodies' internal motion only
+ENERGY_RULES = tuple(DecisionRule(kinetic_fraction=k, energy=e)
+                     for k in (1e-5, 3e-5, 1e-4) for e in ("total", "internal"))
+
 
 def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
-                       rules=LOOSER_RULES, fine=("x2", "x1.5", "x1"), mass_tol=0.01):
+                       rules=LOOSER_RULES, fine=("x2", "x1.5", "x1"), mass_tol=0.01,
+                       common: bool = False):
     """Each rule replayed on every record of ``tiers`` and ``versions`` whose history shows
-    the whole run (validate_early_stop with complete=True): runs, wrong decisions (growth
+    the whole run (validate_early_stop with complete=True; ``common``: only the records
+    every rule can read, so the rows compare like with like): runs, wrong decisions (growth
     decided in a run that fragments, or m1 at the decision more than ``mass_tol`` off the
     end) and the wall time it would save in all and at the ``fine`` tiers."""
+    replays = [[dict(x, version=v) for v in versions for t in tiers
+                for x in validate_early_stop(t, rule=rule, physics_version=v,
+                                             complete=True)["rows"]] for rule in rules]
+    if common:  # only the records every rule reads
+        shared = set.intersection(*({(x["tier"], x["version"], x["name"]) for x in got}
+                                    for got in replays))
+        replays = [[x for x in got if (x["tier"], x["version"], x["name"]) in shared]
+                   for got in replays]
     rows = []
-    for rule in rules:
-        got = [dict(x, version=v) for v in versions for t in tiers
-               for x in validate_early_stop(t, rule=rule, physics_version=v,
-                                            complete=True)["rows"]]
+    for rule, got in zip(rules, replays):
         dec = [x for x in got if x["t_decided"] is not None]
         wrong = [x for x in dec if x["changed"] or x["m1_rel_change"] > mass_tol]
 
@@ -70,6 +81,7 @@ def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
 
         fine_rows = [x for x in got if x["tier"] in fine]
         rows.append(dict(kinetic_fraction=rule.kinetic_fraction, hold_s=rule.hold,
+                         energy=rule.energy,
                          runs=len(got), decided=len(dec), wrong=len(wrong),
                          fragments_after=sum(x["changed"] for x in wrong),
                          wall_h=sum(x["wall_s"] for x in got) / 3600,
