@@ -200,3 +200,34 @@ def test_drop_scenes_give_each_tier_and_version_its_own_column(tmp_path):
     assert rec["growth"] and not rec["neutral"] and ours.startswith("gain;")
     assert f"φ_max {max(rec['history']['phi_max']):.3f}" in ours
     assert rows[1]["v3 x3"] == "—"
+
+
+def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
+    """A settled body with ejecta (history with E_bulk) and an older record without E_bulk:
+    the internal-energy rule reads only the first, so with ``common`` both rules are
+    replayed on it alone; only the internal rule decides it, and saves wall time."""
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph import replication as rp
+    from porosph.stop_rules import DecisionRule
+    t = [0.01 * k for k in range(1, 41)]
+    inside = [10 ** (-1 - 0.3 * k) for k in range(40)]
+    for v, bulk in ((5.0, True), (6.0, False)):
+        sc = rp.Scenario(0.35, 0.10, 0.06, v)
+        h = dict(t=t, m1=[2.0] * 40, m1_tight=[2.0] * 40, E_kin_cm=[e + 1e-4 for e in inside])
+        if bulk:
+            h["E_bulk"] = [1e-4] * 40
+        io.write_json_atomic(rp.record_path(sc, "x4", tmp_path, physics_version=3),
+                             dict(status="ok", growth=True, early_stop=True, m1=2.0, m_t=1.0,
+                                  E_init=1.0, wall_s=100.0, stop_reason="t_end", t_stop=0.4,
+                                  scenario=asdict(sc), history=h))
+    rules = (DecisionRule(), DecisionRule(energy="internal"))
+    every = studies.looser_rule_replay(tiers=("x4",), versions=(3,), rules=rules,
+                                       root=tmp_path)
+    assert [r["runs"] for r in every] == [2, 1]
+    total, internal = studies.looser_rule_replay(tiers=("x4",), versions=(3,), rules=rules,
+                                                 common=True, root=tmp_path)
+    assert total["runs"] == internal["runs"] == 1
+    assert (total["decided"], internal["decided"]) == (0, 1) and internal["wrong"] == 0
+    assert internal["saved_h"] > 0 and total["saved_h"] == 0

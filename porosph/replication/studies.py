@@ -56,14 +56,15 @@ ENERGY_RULES = tuple(DecisionRule(kinetic_fraction=k, energy=e)
 
 def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
                        rules=LOOSER_RULES, fine=("x2", "x1.5", "x1"), mass_tol=0.01,
-                       common: bool = False):
+                       common: bool = False, root=None):
     """Each rule replayed on every record of ``tiers`` and ``versions`` whose history shows
     the whole run (validate_early_stop with complete=True; ``common``: only the records
     every rule can read, so the rows compare like with like): runs, wrong decisions (growth
     decided in a run that fragments, or m1 at the decision more than ``mass_tol`` off the
-    end) and the wall time it would save in all and at the ``fine`` tiers."""
+    end) and the wall time it would save in all and at the ``fine`` tiers.  ``root``: the
+    records' root (default data/results)."""
     replays = [[dict(x, version=v) for v in versions for t in tiers
-                for x in validate_early_stop(t, rule=rule, physics_version=v,
+                for x in validate_early_stop(t, root, rule=rule, physics_version=v,
                                              complete=True)["rows"]] for rule in rules]
     if common:  # only the records every rule reads
         shared = set.intersection(*({(x["tier"], x["version"], x["name"]) for x in got}
