@@ -82,8 +82,9 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
     """Check a growth-decision rule (default: simulation.DecisionRule()) against every
     full-length run of the given tiers, after the fact from each record's history: the
     rule must never decide in a run that later fragments, and m1 at the decision must be
-    within ``mass_tol`` of m1 at the end.  Returns per-run rows and a summary (runs,
-    decided, false decisions, worst mass change, wall time saved).  ``physics_version``:
+    within ``mass_tol`` of m1 at the end (a row breaking either is ``wrong``).  Returns
+    per-run rows and a summary (runs, decided, false decisions, worst mass change, wall
+    time saved).  ``physics_version``:
     whose records (default: each tier's).  ``complete``: also the early-stopped runs that
     ended at t_end or fragmented (``replayable``), which test a rule looser than the one
     they ran with.  Records without what the rule reads (DecisionRule.reads) are left out."""
@@ -104,6 +105,7 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
                              growth=bool(r["growth"]), stop_reason=r["stop_reason"],
                              t_stop=r["t_stop"], t_decided=t_dec,
                              changed=bool(dec and not r["growth"]), m1_rel_change=dm,
+                             wrong=bool(dec and (not r["growth"] or dm > mass_tol)),
                              wall_s=r["wall_s"], wall_s_decided=w_dec))
     dec = [x for x in rows if x["t_decided"] is not None]
     grow = [x for x in rows if x["growth"]]
@@ -118,8 +120,7 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
                    undecided_growth=[x["name"] for x in grow if x["t_decided"] is None],
                    worst_m1_rel_change=worst, mass_tol=mass_tol,
                    m1_changes_beyond_tol=sum(x["m1_rel_change"] > mass_tol for x in dec),
-                   passed=bool(rows) and not any(x["changed"] for x in rows)
-                   and (worst is None or worst <= mass_tol),
+                   passed=bool(rows) and not any(x["wrong"] for x in rows),
                    wall_s_full=wall_full, wall_s_early_stop=wall_es,
                    median_t_decided=float(np.median([x["t_decided"] for x in dec]))
                    if dec else None)

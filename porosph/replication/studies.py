@@ -64,7 +64,7 @@ def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
     end) and the wall time it would save in all and at the ``fine`` tiers.  ``root``: the
     records' root (default data/results)."""
     replays = [[dict(x, version=v) for v in versions for t in tiers
-                for x in validate_early_stop(t, root, rule=rule, physics_version=v,
+                for x in validate_early_stop(t, root, mass_tol, rule, v,
                                              complete=True)["rows"]] for rule in rules]
     if common:  # only the records every rule reads
         shared = set.intersection(*({(x["tier"], x["version"], x["name"]) for x in got}
@@ -74,7 +74,7 @@ def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
     rows = []
     for rule, got in zip(rules, replays):
         dec = [x for x in got if x["t_decided"] is not None]
-        wrong = [x for x in dec if x["changed"] or x["m1_rel_change"] > mass_tol]
+        wrong = [x for x in dec if x["wrong"]]
 
         def saved(xs):
             return sum(x["wall_s"] - x["wall_s_decided"] for x in xs
