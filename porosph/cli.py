@@ -248,7 +248,7 @@ def cmd_baseline(args) -> int:
         scen = rp.select(args.subset)[: args.limit]
     base = rp.make_baseline(args.tier, scen, root=args.root,
                             physics_version=args.physics_version)
-    path = args.out or rp.BASELINES / rp.baseline_name(args.tier, base["physics_version"])
+    path = args.out or rp.baselines_root() / rp.baseline_name(args.tier, base["physics_version"])
     io.write_json_atomic(path, base)
     print(f"baseline {path}: {base['agree']}/{base['simulated']} runs agree with the "
           f"tables; {base['wall_s']:.0f} s of simulation (1 thread each)")
@@ -261,9 +261,9 @@ def cmd_check(args) -> int:
     from . import checks
     from . import replication as rp
     checks.whole("--workers", args.workers, 1, 256)
-    bases = [args.baseline] if args.baseline else sorted(rp.BASELINES.glob("*.json"))
+    bases = [args.baseline] if args.baseline else sorted(rp.baselines_root().glob("*.json"))
     if not bases:
-        raise ValueError(f"no baseline in {rp.BASELINES}: measure one (porosph baseline)")
+        raise ValueError(f"no baseline in {rp.baselines_root()}: measure one (porosph baseline)")
     for base in bases:  # a missing, damaged or empty baseline: refused before any run
         rp.read_baseline(base)
     results = []

@@ -43,6 +43,21 @@ def test_tiers():
         rp.tier_for("x4", "2d")
 
 
+def test_data_paths_follow_porosph_data_set_after_import(tmp_path, monkeypatch):
+    """A test (or a user) pointing $POROSPH_DATA elsewhere after import moves every default
+    path there: no record of a test can land in the checkout's data/."""
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    sc = rp.Scenario(0.35, 0.10, 0.06, 12.0)
+    paths = [rp.record_path(sc, "x4"), rp.record_dir("x2", physics_version=3),
+             rp.snapshot_path(sc, "x4"), rp.results_root(), rp.unfinished_root(),
+             rp.baselines_root(), rp.snapshots_root(), rp.study_root("av_off")]
+    for p in paths:
+        assert tmp_path in p.parents, p
+    assert rp.load_records("x4") == {}
+    monkeypatch.delenv("POROSPH_DATA")
+    assert tmp_path not in rp.record_path(sc, "x4").parents
+
+
 def test_axisym_tier_records_and_geometry_agreement(tmp_path):
     """The same scenarios through the 3-D and the axisymmetric tier: records in their own
     directories, scenes of the right geometry, outcomes compared scenario by scenario."""

@@ -23,13 +23,15 @@ def data_root() -> Path:
     return Path.cwd() / "data"
 
 
-ROOT = data_root().parent
+def results_root() -> Path:
+    """Records of the pipeline's runs (data/results), resolved at each call so that
+    $POROSPH_DATA set after import (a test's tmp directory) is honoured."""
+    return data_root() / "results"
 
 
-RESULTS = data_root() / "results"
-
-
-UNFINISHED = data_root() / "study" / "unfinished"
+def unfinished_root() -> Path:
+    """Records of checkpointed runs stopped before a decision (data/study/unfinished)."""
+    return study_root("unfinished")
 
 
 def study_root(name: str) -> Path:
@@ -37,12 +39,14 @@ def study_root(name: str) -> Path:
     return data_root() / "study" / name
 
 
-# ------------------------------------------------------------------------ CI check ---
-BASELINES = data_root() / "baselines"
+def baselines_root() -> Path:
+    """The CI check's measured baselines (data/baselines)."""
+    return data_root() / "baselines"
 
 
-# ------------------------------------------------------------------------ snapshots ---
-SNAPSHOTS = data_root() / "snapshots"
+def snapshots_root() -> Path:
+    """HDF5 snapshots for renders (data/snapshots)."""
+    return data_root() / "snapshots"
 
 
 # ------------------------------------------------------------------------- records ---
@@ -51,7 +55,7 @@ def record_dir(tier: str, root: Path | str | None = None,
     """Records of a tier for one physics version (default: the code's) under ``root``
     (default data/results)."""
     version = tier_version(tier, physics_version)
-    return (Path(root) if root else RESULTS) / tier_name(tier) / f"p{version}"
+    return (Path(root) if root else results_root()) / tier_name(tier) / f"p{version}"
 
 
 def record_path(sc: Scenario, tier: str, root: Path | None = None,
@@ -166,5 +170,6 @@ def record_row(rec: dict) -> dict:
 def snapshot_path(sc: Scenario, tier: str, root: Path | None = None,
                   physics_version: int | None = None) -> Path:
     """Where the render snapshots of a scenario at a tier (and physics version) live."""
-    return (root or SNAPSHOTS) / tier_name(tier) / f"p{tier_version(tier, physics_version)}" / (
+    base = Path(root) if root else snapshots_root()
+    return base / tier_name(tier) / f"p{tier_version(tier, physics_version)}" / (
         sc.stem(tier_spacing(tier)) + ".h5")

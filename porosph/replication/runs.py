@@ -18,8 +18,8 @@ from ..physics import frozen_material, frozen_settings
 from ..solver import solver_class
 from .tiers import tier_geometry, tier_name, tier_spacing, tier_version
 from .published import Bracket, Scenario, published_brackets
-from .records import (UNFINISHED, load_records, record_dir, record_lock, record_path,
-                      record_problem, snapshot_path)
+from .records import (load_records, record_dir, record_lock, record_path,
+                      record_problem, snapshot_path, unfinished_root)
 
 
 def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
@@ -146,7 +146,7 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
                closing_speed_note="projectile centre of mass towards the target centre of "
                                   "mass, along the collision axis, at t_stop (positive: "
                                   "approaching)")
-    io.write_json_atomic(record_path(sc, tier, out_root or UNFINISHED, version), rec)
+    io.write_json_atomic(record_path(sc, tier, out_root or unfinished_root(), version), rec)
     return rec
 
 
