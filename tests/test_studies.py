@@ -231,3 +231,27 @@ def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
     assert total["runs"] == internal["runs"] == 1
     assert (total["decided"], internal["decided"]) == (0, 1) and internal["wrong"] == 0
     assert internal["saved_h"] > 0 and total["saved_h"] == 0
+
+
+def test_lattice_ladder_rows_per_tier_lattice_and_version(tmp_path):
+    """The reference case's ladder: one row per (tier, lattice, version) with records, the
+    bracket of those records beside the paper's 12.25 +- 0.25, quarter tiers on the
+    axis-centred lattice only; a tier without records has no row."""
+    import shutil
+    from porosph import replication as rp
+    src = rp.record_dir("q2", physics_version=3)
+    files = sorted(src.glob("10cm-6cm-35pc-*_centred.json"))
+    assert len(files) >= 2, "the committed q2 v3 records of the reference case"
+    d = rp.record_dir("q2", tmp_path, 3)
+    d.mkdir(parents=True)
+    for f in files:
+        shutil.copy(f, d / f.name)
+    rows = studies.lattice_ladder(tiers=("x2", "q2", "q1.5"), versions=(2, 3), root=tmp_path)
+    (row,) = rows
+    b = rp.lattice_bracket(rp.load_records("q2", tmp_path, 3), (0.35, 0.10, 0.06),
+                           anchor="centred")
+    assert (row["tier"], row["solver"], row["lattice"], row["physics"]) == \
+        ("q2", "quarter", "centred", "v3")
+    assert row["ours"] == b.describe() and row["paper"] == "12.25 +- 0.25"
+    assert row["dv_th"] == pytest.approx(b.v_th - 12.25) and row["runs"] == len(files)
+    assert row["spacing_mm"] == pytest.approx(5.2)

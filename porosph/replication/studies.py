@@ -300,7 +300,7 @@ def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
 
 
 def lattice_ladder(config=(0.35, 0.10, 0.06),
-                   tiers=("x4", "q4", "x3", "x2", "q2", "x1.5", "x1", "q1"),
+                   tiers=("x4", "q4", "x3", "x2", "q2", "x1.5", "q1.5", "x1", "q1"),
                    versions=(2, 3), root=None) -> list[dict]:
     """The threshold of ``config`` per tier, lattice and physics version: the paper's
     corner-anchored lattice (full 3-D runs) and the axis-centred one (quarter tiers q<k>,
