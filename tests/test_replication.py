@@ -58,6 +58,25 @@ def test_data_paths_follow_porosph_data_set_after_import(tmp_path, monkeypatch):
     assert tmp_path not in rp.record_path(sc, "x4").parents
 
 
+def test_an_unfinished_record_is_not_shown_once_its_run_is_decided(tmp_path):
+    from dataclasses import asdict
+    from porosph import io
+    unf, res = tmp_path / "unfinished", tmp_path / "results"
+    a, b = rp.Scenario(0.45, 0.10, 0.06, 2.0), rp.Scenario(0.40, 0.10, 0.06, 2.5)
+    for sc in (a, b):
+        io.write_json_atomic(rp.record_path(sc, "x2", unf, 3),
+                             dict(status="unfinished", t_stop=0.1, scenario=asdict(sc)))
+    assert set(rp.unfinished_records("x2", 3, unf, res)) == {a, b}
+    io.write_json_atomic(rp.record_path(a, "x2", res, 3),
+                         dict(status="ok", growth=True, m1=4.5, m_t=3.8, scenario=asdict(a)))
+    assert set(rp.unfinished_records("x2", 3, unf, res)) == {b}
+    # a failed run decides nothing: the undecided state stays
+    io.write_json_atomic(rp.record_path(b, "x2", res, 3),
+                         dict(status="failed", error="x", scenario=asdict(b)))
+    assert set(rp.unfinished_records("x2", 3, unf, res)) == {b}
+    assert rp.unfinished_records("x2", 2, unf, res) == {}
+
+
 def test_axisym_tier_records_and_geometry_agreement(tmp_path):
     """The same scenarios through the 3-D and the axisymmetric tier: records in their own
     directories, scenes of the right geometry, outcomes compared scenario by scenario."""

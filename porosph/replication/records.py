@@ -126,6 +126,18 @@ def load_records(tier: str, root: Path | None = None,
     return out
 
 
+def unfinished_records(tier: str, physics_version: int | None = None,
+                       root: Path | None = None, decided_root: Path | None = None) -> dict:
+    """Records of runs stopped undecided (runs.keep_unfinished; under ``root``, default
+    data/study/unfinished) whose scenario has no decided record yet among the tier's
+    records under ``decided_root`` (default data/results): once the run is resumed and
+    decided, its older undecided state is no longer shown as a result."""
+    decided = {s for s, r in load_records(tier, decided_root, physics_version).items()
+               if r.get("status") == "ok"}
+    return {s: r for s, r in load_records(tier, root or unfinished_root(),
+                                          physics_version).items() if s not in decided}
+
+
 def lattice_records(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
                     jitter: float = 0.0) -> dict:
     """The finished records of a configuration on one (unrotated) lattice."""
