@@ -255,3 +255,23 @@ def test_lattice_ladder_rows_per_tier_lattice_and_version(tmp_path):
     assert row["ours"] == b.describe() and row["paper"] == "12.25 +- 0.25"
     assert row["dv_th"] == pytest.approx(b.v_th - 12.25) and row["runs"] == len(files)
     assert row["spacing_mm"] == pytest.approx(5.2)
+
+
+def test_drop_scene_summary_counts_each_column(tmp_path):
+    """Per column: scenes with a record, those the paper has, agreement with the paper's
+    class, our gains, and the largest phi reached; a column without records counts zero."""
+    import shutil
+    from porosph import replication as rp
+    name = "10cm-6cm-40pc-2ms_d10.4mm.json"
+    src = rp.record_dir("x4", physics_version=3) / name
+    d = rp.record_dir("x4", tmp_path, 3)
+    d.mkdir(parents=True)
+    shutil.copy(src, d / name)
+    rec = json.loads(src.read_text())
+    x4, x3 = studies.drop_scene_summary(phis=(0.39, 0.40), speeds=(2.0, 5.0),
+                                        columns=(("x4", 3), ("x3", 3)), root=tmp_path)
+    assert (x4["scenes"], x4["with_paper_row"], x4["ours_gain"]) == (1, 1, 1)
+    assert x4["paper_class_agrees"] == 0  # the paper: neutral; this record: gain
+    assert x4["phi_max"] == pytest.approx(max(rec["history"]["phi_max"]))
+    assert x4["above_055_max"] == pytest.approx(max(rec["history"]["f_phi55"]))
+    assert (x3["scenes"], x3["with_paper_row"], x3["phi_max"]) == (0, 0, None)

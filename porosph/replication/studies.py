@@ -362,6 +362,32 @@ def drop_scenes(phis=(0.37, 0.40, 0.45, 0.50), speeds=(1.0, 2.0, 2.5, 5.0),
     return rows
 
 
+def drop_scene_summary(phis=(0.37, 0.40, 0.45, 0.50), speeds=(1.0, 2.0, 2.5, 5.0),
+                       columns=(("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3)),
+                       config=(0.10, 0.06), root=None) -> list[dict]:
+    """Per (tier, version) column of the drop-scene table: how many scenes have a record,
+    how many of those the paper has, how many of them fall in the paper's outcome class
+    (gain / loss / neutral), how many of our runs gain mass, and the largest filling factor
+    and mass fraction above phi = 0.55 any of them reached (None: no phi history)."""
+    pub = {r["scenario"]: r for r in published_runs()}
+    scenes = [Scenario(phi, config[0], config[1], v) for phi in phis for v in speeds]
+    out = []
+    for t, ver in columns:
+        recs = load_records(t, root, physics_version=ver)
+        ok = [(sc, recs[sc]) for sc in scenes if sc in recs and recs[sc].get("status") == "ok"]
+        cls = {sc: outcome_class(r["growth"], bool(r.get("neutral"))) for sc, r in ok}
+        paper = [sc for sc, _ in ok if sc in pub]
+        hist = [r["history"] for _, r in ok if r.get("history", {}).get("phi_max")]
+        out.append(dict(tier=t, physics=f"v{ver}", scenes=len(ok), with_paper_row=len(paper),
+                        paper_class_agrees=sum(
+                            cls[sc] == outcome_class(pub[sc]["growth"], pub[sc]["neutral"])
+                            for sc in paper),
+                        ours_gain=sum(c == "gain" for c in cls.values()),
+                        phi_max=max((max(h["phi_max"]) for h in hist), default=None),
+                        above_055_max=max((max(h["f_phi55"]) for h in hist), default=None)))
+    return out
+
+
 #: tiers searched for a record, finest first (3-D, then the fast mode at 2.6 mm)
 FINEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4", "a1")
 
