@@ -178,18 +178,23 @@ def test_paper_resolution_runs_list_each_record(tmp_path):
     assert studies.paper_resolution_runs((0.35, 0.04, 0.02), (("x4", 2),), root=tmp_path) == []
 
 
-def test_drop_scenes_give_each_tier_and_version_its_own_column(tmp_path):
-    """The drop-scene table: the paper's outcome class where it has the run, ours from the
-    record of each (tier, version) column, with the record's largest phi, and "—" where
-    either side has no run."""
+def _copy_drop_record(root):
+    """The committed x4 v3 record of 10cm-6cm-40 % at 2 m/s, copied under ``root``."""
     import shutil
     from porosph import replication as rp
     name = "10cm-6cm-40pc-2ms_d10.4mm.json"
     src = rp.record_dir("x4", physics_version=3) / name
-    d = rp.record_dir("x4", tmp_path, 3)
+    d = rp.record_dir("x4", root, 3)
     d.mkdir(parents=True)
     shutil.copy(src, d / name)
-    rec = json.loads(src.read_text())
+    return json.loads(src.read_text())
+
+
+def test_drop_scenes_give_each_tier_and_version_its_own_column(tmp_path):
+    """The drop-scene table: the paper's outcome class where it has the run, ours from the
+    record of each (tier, version) column, with the record's largest phi, and "—" where
+    either side has no run."""
+    rec = _copy_drop_record(tmp_path)
     rows = studies.drop_scenes(phis=(0.39, 0.40), speeds=(2.0,),
                                columns=(("x4", 3), ("x3", 3)), root=tmp_path)
     assert [r["scene"] for r in rows] == ["10cm-6cm-39%-2m/s", "10cm-6cm-40%-2m/s"]
@@ -260,14 +265,7 @@ def test_lattice_ladder_rows_per_tier_lattice_and_version(tmp_path):
 def test_drop_scene_summary_counts_each_column(tmp_path):
     """Per column: scenes with a record, those the paper has, agreement with the paper's
     class, our gains, and the largest phi reached; a column without records counts zero."""
-    import shutil
-    from porosph import replication as rp
-    name = "10cm-6cm-40pc-2ms_d10.4mm.json"
-    src = rp.record_dir("x4", physics_version=3) / name
-    d = rp.record_dir("x4", tmp_path, 3)
-    d.mkdir(parents=True)
-    shutil.copy(src, d / name)
-    rec = json.loads(src.read_text())
+    rec = _copy_drop_record(tmp_path)
     x4, x3 = studies.drop_scene_summary(phis=(0.39, 0.40), speeds=(2.0, 5.0),
                                         columns=(("x4", 3), ("x3", 3)), root=tmp_path)
     assert (x4["scenes"], x4["with_paper_row"], x4["ours_gain"]) == (1, 1, 1)
