@@ -330,61 +330,68 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
     return rows
 
 
-def drop_scenes(phis=(0.37, 0.40, 0.45, 0.50), speeds=(1.0, 2.0, 2.5, 5.0),
-                columns=(("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3)), config=(0.10, 0.06),
-                root=None) -> list[dict]:
+#: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
+DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
+DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3))
+
+
+def _drop_outcomes(phis, speeds, columns, config, root):
+    """The scenes, the paper's outcome class of those it has, and per column our decided
+    runs as {scene: (class, phi_max, mass fraction above 0.55)} (None, None: no phi
+    history in an older record)."""
+    scenes = [Scenario(phi, config[0], config[1], v) for phi in phis for v in speeds]
+    paper = {r["scenario"]: outcome_class(r["growth"], r["neutral"]) for r in published_runs()
+             if r["scenario"] in scenes}
+    ours = {}
+    for t, ver in columns:
+        recs, col = load_records(t, root, physics_version=ver), {}
+        for sc in scenes:
+            r = recs.get(sc)
+            if r is None or r.get("status") != "ok":
+                continue
+            h = r.get("history", {})
+            phi = (max(h["phi_max"]), max(h["f_phi55"])) if h.get("phi_max") else (None, None)
+            col[sc] = (outcome_class(r["growth"], bool(r.get("neutral"))),) + phi
+        ours[t, ver] = col
+    return scenes, paper, ours
+
+
+def drop_scenes(phis=DROP_PHIS, speeds=DROP_SPEEDS, columns=DROP_COLUMNS,
+                config=(0.10, 0.06), root=None) -> list[dict]:
     """The scenes of the drop at phi ~ 37 % (R_t, R_p = ``config``): one row per (phi, v),
     the paper's outcome where it has the run ("—" where not), and per (tier, version) in
     ``columns`` our outcome (diagnostics.outcome_class: gain / neutral / loss), the largest
     filling factor reached and the largest mass fraction above phi = 0.55 ("—": no
     record; records older than the phi_max history give the outcome only)."""
-    pub = {r["scenario"]: r for r in published_runs()}
-    recs = {(t, v): load_records(t, root, physics_version=v) for t, v in columns}
+    scenes, paper, ours = _drop_outcomes(phis, speeds, columns, config, root)
     rows = []
-    for phi in phis:
-        for v in speeds:
-            sc = Scenario(phi, config[0], config[1], v)
-            p = pub.get(sc)
-            row = dict(scene=sc.name,
-                       paper=outcome_class(p["growth"], p["neutral"]) if p else "—")
-            for t, ver in columns:
-                r = recs[t, ver].get(sc)
-                if r is None or r.get("status") != "ok":
-                    row[f"v{ver} {t}"] = "—"
-                    continue
-                out = outcome_class(r["growth"], bool(r.get("neutral")))
-                h = r.get("history", {})
-                if h.get("phi_max"):
-                    out += (f"; φ_max {max(h['phi_max']):.3f}; "
-                            f"above 0.55: {max(h['f_phi55']):.1%}")
-                row[f"v{ver} {t}"] = out
-            rows.append(row)
+    for sc in scenes:
+        row = dict(scene=sc.name, paper=paper.get(sc, "—"))
+        for t, ver in columns:
+            cls, phi_max, f55 = ours[t, ver].get(sc, ("—", None, None))
+            row[f"v{ver} {t}"] = (cls if phi_max is None else
+                                  f"{cls}; φ_max {phi_max:.3f}; above 0.55: {f55:.1%}")
+        rows.append(row)
     return rows
 
 
-def drop_scene_summary(phis=(0.37, 0.40, 0.45, 0.50), speeds=(1.0, 2.0, 2.5, 5.0),
-                       columns=(("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3)),
+def drop_scene_summary(phis=DROP_PHIS, speeds=DROP_SPEEDS, columns=DROP_COLUMNS,
                        config=(0.10, 0.06), root=None) -> list[dict]:
     """Per (tier, version) column of the drop-scene table: how many scenes have a record,
     how many of those the paper has, how many of them fall in the paper's outcome class
     (gain / loss / neutral), how many of our runs gain mass, and the largest filling factor
     and mass fraction above phi = 0.55 any of them reached (None: no phi history)."""
-    pub = {r["scenario"]: r for r in published_runs()}
-    scenes = [Scenario(phi, config[0], config[1], v) for phi in phis for v in speeds]
+    _, paper, ours = _drop_outcomes(phis, speeds, columns, config, root)
     out = []
     for t, ver in columns:
-        recs = load_records(t, root, physics_version=ver)
-        ok = [(sc, recs[sc]) for sc in scenes if sc in recs and recs[sc].get("status") == "ok"]
-        cls = {sc: outcome_class(r["growth"], bool(r.get("neutral"))) for sc, r in ok}
-        paper = [sc for sc, _ in ok if sc in pub]
-        hist = [r["history"] for _, r in ok if r.get("history", {}).get("phi_max")]
-        out.append(dict(tier=t, physics=f"v{ver}", scenes=len(ok), with_paper_row=len(paper),
-                        paper_class_agrees=sum(
-                            cls[sc] == outcome_class(pub[sc]["growth"], pub[sc]["neutral"])
-                            for sc in paper),
-                        ours_gain=sum(c == "gain" for c in cls.values()),
-                        phi_max=max((max(h["phi_max"]) for h in hist), default=None),
-                        above_055_max=max((max(h["f_phi55"]) for h in hist), default=None)))
+        col = ours[t, ver]
+        phis_ = [x[1] for x in col.values() if x[1] is not None]
+        f55 = [x[2] for x in col.values() if x[2] is not None]
+        out.append(dict(tier=t, physics=f"v{ver}", scenes=len(col),
+                        with_paper_row=sum(sc in paper for sc in col),
+                        paper_class_agrees=sum(paper.get(sc) == x[0] for sc, x in col.items()),
+                        ours_gain=sum(x[0] == "gain" for x in col.values()),
+                        phi_max=max(phis_, default=None), above_055_max=max(f55, default=None)))
     return out
 
 
