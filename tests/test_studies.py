@@ -273,3 +273,25 @@ def test_drop_scene_summary_counts_each_column(tmp_path):
     assert x4["phi_max"] == pytest.approx(max(rec["history"]["phi_max"]))
     assert x4["above_055_max"] == pytest.approx(max(rec["history"]["f_phi55"]))
     assert (x3["scenes"], x3["with_paper_row"], x3["phi_max"]) == (0, 0, None)
+
+
+def test_ladder_trend_extrapolates_one_lattice_and_version():
+    """Thresholds on v = 10 + 0.3 Δ² (brackets ±1e-4) give v(0) = 10 and p = 2; the quarter
+    row is taken where both solvers ran a spacing; other lattices and versions are left out,
+    and fewer than three spacings give no trend."""
+    def row(tier, d, solver, v, lattice="centred", physics="v3"):
+        return dict(tier=tier, spacing_mm=d, solver=solver, lattice=lattice, physics=physics,
+                    v_th=v, err=1e-4)
+    law = lambda d: 10.0 + 0.3 * d ** 2
+    rows = [row("q4", 10.4, "quarter", law(10.4)), row("q3", 7.8, "quarter", law(7.8)),
+            row("x2", 5.2, "full 3-D", 99.0), row("q2", 5.2, "quarter", law(5.2)),
+            row("q1", 2.6, "quarter", law(2.6)), row("x1", 2.6, "full 3-D", 1.0, "corner"),
+            row("q1.5", 3.9, "quarter", 50.0, physics="v2"),
+            dict(row("q3", 7.8, "quarter", None), err=None, physics="v2")]
+    tr = studies.ladder_trend(rows, "centred", "v3")
+    assert tr["tiers"] == ["q4", "q3", "q2", "q1"]
+    assert tr["v_continuum"]["median"] == pytest.approx(10.0, abs=1e-2)
+    assert tr["order"]["median"] == pytest.approx(2.0, abs=1e-2)
+    assert tr["v_paper_spacing"]["median"] == pytest.approx(law(2.6), abs=1e-2)
+    assert studies.ladder_trend(rows, "centred", "v2") is None
+    assert studies.ladder_trend(rows, "corner", "v3") is None

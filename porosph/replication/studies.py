@@ -330,6 +330,27 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
     return rows
 
 
+
+def ladder_trend(rows, lattice: str, physics: str) -> dict | None:
+    """The spacing trend of one lattice and physics version in :func:`lattice_ladder` rows:
+    ``extrapolate_threshold`` over its two-sided thresholds (one per spacing, the quarter
+    tier where both solvers ran), or None with fewer than three spacings. Returns the tiers
+    used, the order p, and v_th at 2.6 mm and in the limit Δ -> 0 (median, 16-84 %)."""
+    from .convergence import extrapolate_threshold
+    by_spacing = {}
+    for r in rows:
+        if r["lattice"] == lattice and r["physics"] == physics and r["v_th"] is not None:
+            if r["spacing_mm"] not in by_spacing or r["solver"] == "quarter":
+                by_spacing[r["spacing_mm"]] = r
+    if len(by_spacing) < 3:
+        return None
+    sel = [by_spacing[d] for d in sorted(by_spacing, reverse=True)]
+    fit = extrapolate_threshold([r["spacing_mm"] for r in sel], [r["v_th"] for r in sel],
+                                [r["err"] for r in sel])
+    v0, v26 = fit["predictions"]
+    return dict(lattice=lattice, physics=physics, tiers=[r["tier"] for r in sel],
+                order=fit["order"], v_paper_spacing=v26, v_continuum=v0, fits=fit["fits"])
+
 #: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
 DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
 DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3))
