@@ -275,10 +275,11 @@ def test_drop_scene_summary_counts_each_column(tmp_path):
     assert (x3["scenes"], x3["with_paper_row"], x3["phi_max"]) == (0, 0, None)
 
 
-def test_ladder_trend_extrapolates_one_lattice_and_version():
+def test_ladder_trend_and_lattice_shifts():
     """Thresholds on v = 10 + 0.3 Δ² (brackets ±1e-4) give v(0) = 10 and p = 2; the quarter
     row is taken where both solvers ran a spacing; other lattices and versions are left out,
-    and fewer than three spacings give no trend."""
+    and fewer than three spacings give no trend; the lattice shift is taken where both
+    lattices of one version are bracketed."""
     def row(tier, d, solver, v, lattice="centred", physics="v3"):
         return dict(tier=tier, spacing_mm=d, solver=solver, lattice=lattice, physics=physics,
                     v_th=v, err=1e-4)
@@ -286,6 +287,7 @@ def test_ladder_trend_extrapolates_one_lattice_and_version():
     rows = [row("q4", 10.4, "quarter", law(10.4)), row("q3", 7.8, "quarter", law(7.8)),
             row("x2", 5.2, "full 3-D", 99.0), row("q2", 5.2, "quarter", law(5.2)),
             row("q1", 2.6, "quarter", law(2.6)), row("x1", 2.6, "full 3-D", 1.0, "corner"),
+            row("x2", 5.2, "full 3-D", 7.0, "corner", "v2"),
             row("q1.5", 3.9, "quarter", 50.0, physics="v2"),
             dict(row("q3", 7.8, "quarter", None), err=None, physics="v2")]
     tr = studies.ladder_trend(rows, "centred", "v3")
@@ -295,3 +297,8 @@ def test_ladder_trend_extrapolates_one_lattice_and_version():
     assert tr["v_paper_spacing"]["median"] == pytest.approx(law(2.6), abs=1e-2)
     assert studies.ladder_trend(rows, "centred", "v2") is None
     assert studies.ladder_trend(rows, "corner", "v3") is None
+
+    shifts = studies.lattice_shifts(rows)
+    assert [(x["spacing_mm"], x["corner"], x["centred"]) for x in shifts] == [(2.6, "x1", "q1")]
+    assert shifts[0]["shift"] == pytest.approx(law(2.6) - 1.0)
+    assert shifts[0]["err"] == pytest.approx(2e-4)

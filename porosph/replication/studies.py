@@ -300,7 +300,7 @@ def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
 
 
 def lattice_ladder(config=(0.35, 0.10, 0.06),
-                   tiers=("x4", "q4", "x3", "x2", "q2", "x1.5", "q1.5", "x1", "q1"),
+                   tiers=("x4", "q4", "x3", "q3", "x2", "q2", "x1.5", "q1.5", "x1", "q1"),
                    versions=(2, 3), root=None) -> list[dict]:
     """The threshold of ``config`` per tier, lattice and physics version: the paper's
     corner-anchored lattice (full 3-D runs) and the axis-centred one (quarter tiers q<k>,
@@ -350,6 +350,26 @@ def ladder_trend(rows, lattice: str, physics: str) -> dict | None:
     v0, v26 = fit["predictions"]
     return dict(lattice=lattice, physics=physics, tiers=[r["tier"] for r in sel],
                 order=fit["order"], v_paper_spacing=v26, v_continuum=v0, fits=fit["fits"])
+
+
+def lattice_shifts(rows) -> list[dict]:
+    """Per spacing and physics version of :func:`lattice_ladder` rows with both lattices
+    bracketed: the axis-centred threshold minus the corner one, its uncertainty the sum of
+    the two half-widths (the quarter row of the centred lattice where both solvers ran)."""
+    two = {}
+    for r in rows:
+        if r["v_th"] is None:
+            continue
+        key = (r["spacing_mm"], r["physics"], r["lattice"])
+        if key not in two or r["solver"] == "quarter":
+            two[key] = r
+    out = []
+    for (d, ver, lat), cen in sorted(two.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
+        cor = two.get((d, ver, "corner"))
+        if lat == "centred" and cor is not None:
+            out.append(dict(spacing_mm=d, physics=ver, corner=cor["tier"], centred=cen["tier"],
+                            shift=cen["v_th"] - cor["v_th"], err=cen["err"] + cor["err"]))
+    return out
 
 #: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
 DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
