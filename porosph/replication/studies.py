@@ -331,20 +331,27 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
 
 
 
+def _bracketed(rows) -> dict:
+    """:func:`lattice_ladder` rows with a two-sided threshold, one per (spacing, version,
+    lattice): the quarter tier's where both solvers ran it."""
+    out = {}
+    for r in rows:
+        key = (r["spacing_mm"], r["physics"], r["lattice"])
+        if r["v_th"] is not None and (key not in out or r["solver"] == "quarter"):
+            out[key] = r
+    return out
+
+
 def ladder_trend(rows, lattice: str, physics: str) -> dict | None:
     """The spacing trend of one lattice and physics version in :func:`lattice_ladder` rows:
-    ``extrapolate_threshold`` over its two-sided thresholds (one per spacing, the quarter
-    tier where both solvers ran), or None with fewer than three spacings. Returns the tiers
-    used, the order p, and v_th at 2.6 mm and in the limit Δ -> 0 (median, 16-84 %)."""
+    ``extrapolate_threshold`` over its two-sided thresholds, or None with fewer than three
+    spacings. Returns the tiers used, the order p, and v_th at 2.6 mm and in the limit
+    Δ -> 0 (median, 16-84 %)."""
     from .convergence import extrapolate_threshold
-    by_spacing = {}
-    for r in rows:
-        if r["lattice"] == lattice and r["physics"] == physics and r["v_th"] is not None:
-            if r["spacing_mm"] not in by_spacing or r["solver"] == "quarter":
-                by_spacing[r["spacing_mm"]] = r
-    if len(by_spacing) < 3:
+    sel = sorted((r for (_, ver, lat), r in _bracketed(rows).items()
+                  if lat == lattice and ver == physics), key=lambda r: -r["spacing_mm"])
+    if len(sel) < 3:
         return None
-    sel = [by_spacing[d] for d in sorted(by_spacing, reverse=True)]
     fit = extrapolate_threshold([r["spacing_mm"] for r in sel], [r["v_th"] for r in sel],
                                 [r["err"] for r in sel])
     v0, v26 = fit["predictions"]
@@ -355,14 +362,8 @@ def ladder_trend(rows, lattice: str, physics: str) -> dict | None:
 def lattice_shifts(rows) -> list[dict]:
     """Per spacing and physics version of :func:`lattice_ladder` rows with both lattices
     bracketed: the axis-centred threshold minus the corner one, its uncertainty the sum of
-    the two half-widths (the quarter row of the centred lattice where both solvers ran)."""
-    two = {}
-    for r in rows:
-        if r["v_th"] is None:
-            continue
-        key = (r["spacing_mm"], r["physics"], r["lattice"])
-        if key not in two or r["solver"] == "quarter":
-            two[key] = r
+    the two half-widths."""
+    two = _bracketed(rows)
     out = []
     for (d, ver, lat), cen in sorted(two.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
         cor = two.get((d, ver, "corner"))
