@@ -330,7 +330,6 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
     return rows
 
 
-
 def _bracketed(rows) -> dict:
     """:func:`lattice_ladder` rows with a two-sided threshold, one per (spacing, version,
     lattice): the quarter tier's where both solvers ran it."""
@@ -371,6 +370,7 @@ def lattice_shifts(rows) -> list[dict]:
             out.append(dict(spacing_mm=d, physics=ver, corner=cor["tier"], centred=cen["tier"],
                             shift=cen["v_th"] - cor["v_th"], err=cen["err"] + cor["err"]))
     return out
+
 
 #: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
 DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
