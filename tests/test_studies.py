@@ -290,8 +290,9 @@ def test_ladder_trend_and_lattice_shifts():
             row("x2", 5.2, "full 3-D", 7.0, "corner", "v2"),
             row("q1.5", 3.9, "quarter", 50.0, physics="v2"),
             dict(row("q3", 7.8, "quarter", None), err=None, physics="v2")]
-    tr = studies.ladder_trend(rows, "centred", "v3")
+    tr = studies.ladder_trend(rows, "centred", "v3", grid=[1.0, 5.0])
     assert tr["tiers"] == ["q4", "q3", "q2", "q1"]
+    assert [c["median"] for c in tr["curve"]] == pytest.approx([law(1.0), law(5.0)], abs=1e-2)
     assert tr["v_continuum"]["median"] == pytest.approx(10.0, abs=1e-2)
     assert tr["order"]["median"] == pytest.approx(2.0, abs=1e-2)
     assert tr["v_paper_spacing"]["median"] == pytest.approx(law(2.6), abs=1e-2)

@@ -341,21 +341,23 @@ def _bracketed(rows) -> dict:
     return out
 
 
-def ladder_trend(rows, lattice: str, physics: str) -> dict | None:
+def ladder_trend(rows, lattice: str, physics: str, grid=()) -> dict | None:
     """The spacing trend of one lattice and physics version in :func:`lattice_ladder` rows:
     ``extrapolate_threshold`` over its two-sided thresholds, or None with fewer than three
-    spacings. Returns the tiers used, the order p, and v_th at 2.6 mm and in the limit
-    Δ -> 0 (median, 16-84 %)."""
+    spacings. Returns the tiers used, the order p, v_th at 2.6 mm and in the limit Δ -> 0,
+    and at the spacings ``grid`` [mm] (``curve``; for a plot), each median and 16-84 %."""
     from .convergence import extrapolate_threshold
     sel = sorted((r for (_, ver, lat), r in _bracketed(rows).items()
                   if lat == lattice and ver == physics), key=lambda r: -r["spacing_mm"])
     if len(sel) < 3:
         return None
     fit = extrapolate_threshold([r["spacing_mm"] for r in sel], [r["v_th"] for r in sel],
-                                [r["err"] for r in sel])
-    v0, v26 = fit["predictions"]
+                                [r["err"] for r in sel],
+                                at=(0.0, PAPER_SPACING_MM, *np.asarray(grid, float)))
+    v0, v26, *curve = fit["predictions"]
     return dict(lattice=lattice, physics=physics, tiers=[r["tier"] for r in sel],
-                order=fit["order"], v_paper_spacing=v26, v_continuum=v0, fits=fit["fits"])
+                order=fit["order"], v_paper_spacing=v26, v_continuum=v0, curve=curve,
+                fits=fit["fits"])
 
 
 def lattice_shifts(rows) -> list[dict]:
