@@ -196,6 +196,16 @@ def test_two_sweeps_into_one_root_run_each_scenario_once(tmp_path):
     assert _files(rp.record_dir("ci", tmp_path)) == [path.name]
 
 
+def test_bodies_too_small_for_the_tier_are_refused_before_any_record(tmp_path):
+    # 1.6 mm across the projectile: not 3 particles at 10.4 mm; must not leave a failed record
+    sc = rp.Scenario(0.35, 0.001, 0.0008, 5.0)
+    with pytest.raises(ValueError, match="spacing"):
+        rp.run_scenario(sc, "ci", tmp_path)
+    with pytest.raises(ValueError, match="spacing"):
+        rp.bisect_threshold((0.35, 0.001, 0.0008), "ci", root=tmp_path)
+    assert _files(tmp_path) == []
+
+
 # ---------------------------------------------------------- outcome honesty ---
 def test_growth_needs_more_than_round_off():
     m_t, m_p = 2.93, 0.63
@@ -363,6 +373,7 @@ BAD_ARGS = [
     (["bisect", "--rt", "2", "--rp", "4"], "R_p"), (["bisect", "--phi", "0.9"], "phi"),
     (["bisect", "--hi", "500"], "v_frag"), (["bisect", "--tier", "x9"], "tier"),
     (["bisect", "--root", "afile"], "root"),
+    (["bisect", "--rt", "0.1", "--rp", "0.08"], "spacing"),
     (["check", "--workers", "0"], "workers"),
     (["check", "--baseline", "nothing.json"], "does not exist"),
 ]

@@ -55,11 +55,13 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     from ..integrator import set_threads
     from ..physics import runs_in
+    from ..scenes import validate_collision
     from ..simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
     version = tier_version(tier, physics_version)
+    validate_collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier))
     geometry = tier_geometry(tier)
     if not runs_in(version, geometry):
         raise ValueError(f"physics_version={version} is not available in the {geometry} "
@@ -255,10 +257,10 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     keeps its state beside its record, so a bisection killed mid-run (SIGTERM, a session's
     end) continues that run where it stopped when called again, instead of starting it
     over."""
-    from ..scenes import validate_bodies
+    from ..scenes import validate_collision
     phi, R_t, R_p = config
-    validate_bodies(R_t, R_p, phi)
     tier_name(tier)
+    validate_collision(R_t, R_p, phi, None, tier_spacing(tier))
     checks.positive("tol", tol, "m/s")
     checks.whole("max_runs", max_runs, 1)
     from ..scenes import V_MAX
