@@ -106,12 +106,26 @@ def test_sweep_writes_atomic_records_and_skips_finished(tmp_path):
     assert [f.stat().st_mtime_ns for f in files] == mt  # nothing re-run
 
 
-def test_failing_run_is_recorded_and_sweep_goes_on(tmp_path):
-    bad = rp.Scenario(0.35, 0.04, 0.001, 5.0)  # projectile too small for the tier
+def test_failing_run_is_recorded_and_sweep_goes_on(tmp_path, monkeypatch):
+    from porosph.replication import runs
+    bad, scene_of = rp.Scenario(0.35, 0.04, 0.02, 5.0), runs.scene_of
+
+    def failing(sc, *a, **kw):  # a run that breaks inside the simulation
+        if sc == bad:
+            raise FloatingPointError("density went negative")
+        return scene_of(sc, *a, **kw)
+    monkeypatch.setattr(runs, "scene_of", failing)
     recs = rp.sweep([bad, SMALL[1]], "ci", root=tmp_path, workers=1, threads=1,
                     progress=False)
-    assert recs[bad]["status"] == "failed" and "spacing" in recs[bad]["error"]
+    assert recs[bad]["status"] == "failed" and "negative" in recs[bad]["error"]
     assert recs[SMALL[1]]["status"] == "ok"
+
+
+def test_sweep_refuses_a_scenario_too_small_for_the_tier_before_any_run(tmp_path):
+    bad = rp.Scenario(0.35, 0.04, 0.001, 5.0)  # 2 mm across: not 3 particles at 10.4 mm
+    with pytest.raises(ValueError, match=r"4cm-0.1cm-35%-5m/s.*spacing"):
+        rp.sweep([SMALL[1], bad], "ci", root=tmp_path, workers=1, threads=1, progress=False)
+    assert not any(tmp_path.rglob("*"))
 
 
 def test_killed_sweep_resumes_losslessly(tmp_path):

@@ -198,6 +198,13 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         checks.positive("max_wall_s", max_wall_s, "seconds per run")
     if root is not None:
         checks.writable_dir("root", root)
+    from ..scenes import validate_collision
+    scenarios = list(scenarios)
+    for s in scenarios:  # all refused before the first run, not one by one as failed records
+        try:
+            validate_collision(s.R_t, s.R_p, s.phi, s.v, tier_spacing(tier))
+        except ValueError as e:
+            raise ValueError(f"scenario {s.name}: {e}") from None
     d = record_dir(tier, root, version)  # temporaries of a killed sweep, no writer alive:
     io.remove_stale_temps(d, lock_for=lambda name: record_lock(d / name))
     done = load_records(tier, root, version)  # damaged records are left out: run again
