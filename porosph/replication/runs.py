@@ -31,6 +31,17 @@ def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
                      jitter=sc.jitter, geometry=tier_geometry(tier))
 
 
+def _check_scene(sc: Scenario, tier: str) -> None:
+    """Raise ValueError, naming the scenario, where :func:`scene_of` would refuse it (a body
+    too small for the tier's spacing, an invalid parameter): called before anything is
+    written, so bad input never becomes a failed record."""
+    from ..scenes import validate_collision
+    try:
+        validate_collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier))
+    except ValueError as e:
+        raise ValueError(f"scenario {sc.name}: {e}") from None
+
+
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
                  max_wall_s: float | None = None, t_end: float = 1.0,
                  early_stop: bool = True, settings: dict | None = None,
@@ -55,13 +66,12 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     from ..integrator import set_threads
     from ..physics import runs_in
-    from ..scenes import validate_collision
     from ..simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
     version = tier_version(tier, physics_version)
-    validate_collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier))
+    _check_scene(sc, tier)
     geometry = tier_geometry(tier)
     if not runs_in(version, geometry):
         raise ValueError(f"physics_version={version} is not available in the {geometry} "
@@ -198,13 +208,9 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         checks.positive("max_wall_s", max_wall_s, "seconds per run")
     if root is not None:
         checks.writable_dir("root", root)
-    from ..scenes import validate_collision
     scenarios = list(scenarios)
     for s in scenarios:  # all refused before the first run, not one by one as failed records
-        try:
-            validate_collision(s.R_t, s.R_p, s.phi, s.v, tier_spacing(tier))
-        except ValueError as e:
-            raise ValueError(f"scenario {s.name}: {e}") from None
+        _check_scene(s, tier)
     d = record_dir(tier, root, version)  # temporaries of a killed sweep, no writer alive:
     io.remove_stale_temps(d, lock_for=lambda name: record_lock(d / name))
     done = load_records(tier, root, version)  # damaged records are left out: run again
