@@ -173,7 +173,23 @@ def chapters(book: Path | None = None) -> list[str]:
     return [Path(p).name for p in pages(book) if p.startswith("chapters/")]
 
 
+BOOK_MODULES = ("papermill", "nbformat", "pandas", "yaml", "jupyter_book", "ipykernel")
+
+
+def check_book_sources() -> None:
+    """Refuse, in one line, to build where the book cannot be built: its notebooks and
+    jupyter-book folder come with a clone of the repository, not with an installed wheel,
+    and its tools with the ``book`` extra."""
+    from .checks import requires
+    if not (NOTEBOOKS.is_dir() and (BOOK / "_config.yml").exists()):
+        raise ValueError(f"porosph book builds the book of a porosph checkout: no notebooks/ "
+                         f"and book/_config.yml beside the package ({ROOT}); run it in a "
+                         "clone of the repository")
+    requires("porosph book", "book", *BOOK_MODULES)
+
+
 def run_all(parameters: dict | None = None) -> Path:
+    check_book_sources()
     for name in chapters():
         execute(name, parameters=parameters)
     return build()

@@ -99,3 +99,13 @@ def _is_proc(p: Path) -> bool:
     # /proc and /sys say "writable" to access() but take no new files
     parts = p.resolve().parts
     return len(parts) > 1 and parts[1] in ("proc", "sys")
+
+
+def requires(what: str, extra: str, *modules: str) -> None:
+    """Refuse, in one line, a feature whose optional dependencies (the ``extra`` of
+    pyproject.toml) are not installed, before any work is done."""
+    import importlib.util
+    missing = [m for m in modules if importlib.util.find_spec(m) is None]
+    if missing:
+        raise ValueError(f"{what} needs {', '.join(missing)} (not installed): "
+                         f"pip install 'porosph[{extra}]'")

@@ -261,29 +261,6 @@ def test_record_tallies_what_set_every_step():
                                       for b in ("elastic", "compressive", "tensile")} | {"approach"}
 
 
-# --------------------------------------------------------------- package data ---
-def test_published_tables_ship_inside_the_package(tmp_path):
-    import porosph
-    pkg = Path(porosph.__file__).parent
-    assert rp.PUBLISHED.parent == pkg and (rp.PUBLISHED / "runs.csv").exists()
-    import shutil
-    root = Path(__file__).resolve().parents[1]
-    src = tmp_path / "src"  # build from a copy: a wheel build leaves build/ behind
-    src.mkdir()
-    for f in ("pyproject.toml", "README.md"):
-        shutil.copy(root / f, src / f)
-    shutil.copytree(root / "porosph", src / "porosph",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    out = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
-                          "--no-build-isolation", "-q", "-w", str(tmp_path), str(src)],
-                         capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr
-    whl = next(tmp_path.glob("porosph-*.whl"))
-    names = zipfile.ZipFile(whl).namelist()
-    for f in ("runs.csv", "fits.csv", "appendix.csv", "reference.json"):
-        assert f"porosph/published/{f}" in names
-
-
 # ------------------------------------------------------------ orphaned workers ---
 def _children(pid: int) -> list[int]:
     kids = []

@@ -429,3 +429,33 @@ def test_sweep_default_threads_fit_numbas_pool(tmp_path, monkeypatch):
     monkeypatch.setattr(rp.runs, "_run_job", lambda job: seen.append(job[3]))
     rp.sweep(SMALL[:1], "ci", root=tmp_path, progress=False)
     assert seen == [1]
+
+
+@pytest.mark.parametrize("v_true, first", [
+    (7.3, [9.75, 9.25, 8.25, 6.25]), (10.2, [9.75, 10.25]),
+    (14.9, [9.75, 10.25, 10.75, 11.75, 13.75, 17.75])])
+def test_bisection_widens_by_steps_and_passes_the_material_rule(tmp_path, monkeypatch,
+                                                                  v_true, first):
+    """A bracket seeded near a threshold that lies outside it is widened by step, 2 step,
+    4 step, ... (not by factors of 1.5), the material rule reaches every run, and the
+    result still brackets the true threshold to the tolerance."""
+    seen = []
+
+    def fake_run(sc, tier, root=None, threads=None, material=None, **kw):
+        seen.append((sc.v, material))
+        return dict(status="ok", growth=sc.v < v_true)
+    monkeypatch.setattr(rp.runs, "run_scenario", fake_run)
+    res = rp.bisect_threshold((0.35, 0.10, 0.06), "x4", tol=0.25, root=tmp_path,
+                              bracket=rp.Bracket(9.75, 10.25), step=0.5,
+                              material=dict(radial_return=True))
+    assert res["converged"] and res["v_grow"] < v_true < res["v_frag"]
+    assert res["v_frag"] - res["v_grow"] <= 0.5 + 1e-9
+    assert {m["radial_return"] for _, m in seen} == {True}
+    # widening: an end moves by 0.5, 1, 2, 4 m/s from the seed, then bisection
+    assert [v for v, _ in seen][:len(first)] == first and len(seen) <= len(first) + 3
+
+
+def test_bisection_refuses_a_bad_step_before_any_run(tmp_path, monkeypatch):
+    monkeypatch.setattr(rp.runs, "run_scenario", lambda *a, **k: pytest.fail("ran"))
+    with pytest.raises(ValueError, match="step"):
+        rp.bisect_threshold((0.35, 0.10, 0.06), "x4", root=tmp_path, step=-1.0)

@@ -182,6 +182,25 @@ def _end_with_parent(parent_pid: int, poll_s: float = 0.5) -> None:
     threading.Thread(target=watch, daemon=True, name="porosph-parent-watch").start()
 
 
+def check_scheduler(scheduler: str, timeout_s: float = 5.0) -> None:
+    """Refuse, before any run, a dask scheduler that is not 'local' or a reachable
+    ``[tcp://]host:port`` address, or dask.distributed missing (the ``cluster`` extra)."""
+    import re
+    import socket
+    checks.requires("sweep on a dask scheduler", "cluster", "distributed")
+    if scheduler == "local":
+        return
+    m = re.fullmatch(r"(?:tcp://)?\[?([^\s/\[\]]+?)\]?:(\d{1,5})", str(scheduler))
+    if m is None:
+        raise ValueError(f"scheduler={scheduler!r} is neither 'local' nor an address such "
+                         "as tcp://host:8786")
+    try:
+        socket.create_connection((m.group(1), int(m.group(2))), timeout=timeout_s).close()
+    except OSError as e:
+        raise ValueError(f"scheduler={scheduler!r} cannot be reached within {timeout_s:g} s "
+                         f"({e.strerror or e})") from None
+
+
 def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = None,
           threads: int | None = None, scheduler: str | None = None,
           max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
@@ -208,6 +227,8 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         checks.positive("max_wall_s", max_wall_s, "seconds per run")
     if root is not None:
         checks.writable_dir("root", root)
+    if scheduler is not None:
+        check_scheduler(scheduler)
     scenarios = list(scenarios)
     for s in scenarios:  # all refused before the first run, not one by one as failed records
         _check_scene(s, tier)
@@ -259,13 +280,17 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
                      threads: int | None = None, progress: bool = False,
                      v_max: float = 30.0, settings: dict | None = None,
                      checkpoint: bool = False, physics_version: int | None = None,
+                     material: dict | None = None, step: float | None = None,
                      **lattice) -> dict:
     """Our v_th of a configuration (phi, R_t, R_p) to +-tol, starting from a bracket
     (default: the published one; one-sided brackets are widened by factors of 1.5, never
     beyond ``v_max``: the paper's model holds only below the sound speed of SiO2 dust,
     about 30 m/s, so a configuration still growing at v_max gets the lower limit v_max).
     ``lattice``: Scenario fields of the lattice study (lattice, anchor, rotate_*, jitter);
-    ``settings``: a numerical-setting study (NumericalSettings fields; give its own root).
+    ``settings``: a numerical-setting study (NumericalSettings fields; give its own root);
+    ``material``: a material-rule study (MaterialVariant fields; its own root too).
+    ``step`` (m/s): widen a bracket whose end moved by step, 2 step, 4 step, ... instead of
+    by factors of 1.5 (a bracket seeded close to a known threshold).
     ``checkpoint`` (3-D and quarter tiers; ignored by the axisymmetric solver): each run
     keeps its state beside its record, so a bisection killed mid-run (SIGTERM, a session's
     end) continues that run where it stopped when called again, instead of starting it
@@ -282,6 +307,8 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
                     ("bracket.v_frag", bracket and bracket.v_frag)):
         if v is not None:
             checks.number(name, v, 0.0, V_MAX, lo_open=True, unit="m/s")
+    if step is not None:
+        checks.positive("step", step, "m/s")
     if root is not None:
         checks.writable_dir("root", root)
     version = tier_version(tier, physics_version)
@@ -294,20 +321,37 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     def outcome(v):
         sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
         rec = load_records(tier, root, version).get(sc) or run_scenario(
-            sc, tier, root, threads, settings=settings, checkpoint=checkpoint,
-            physics_version=version)
+            sc, tier, root, threads, settings=settings, material=material,
+            checkpoint=checkpoint, physics_version=version)
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))
         return bool(rec["growth"])
 
+    widen = step
+
+    def lower(v):
+        nonlocal widen
+        if step is None:
+            return v / 1.5
+        w, widen = widen, 2 * widen
+        return v - w if v - w > 0.0 else 0.5 * v
+
+    def higher(v):
+        nonlocal widen
+        if step is None:
+            return min(v * 1.5, v_max)
+        v, widen = min(v + widen, v_max), 2 * widen
+        return v
+
     while not outcome(lo) and len(runs) < max_runs:
-        hi, lo = lo, lo / 1.5
+        hi, lo = lo, lower(lo)
+    widen = step
     while outcome(hi) and len(runs) < max_runs:
         if hi >= v_max:
             return dict(config=config, v_th=None, err=None, v_grow=hi, v_frag=None,
                         runs=runs, converged=False)
-        lo, hi = hi, min(hi * 1.5, v_max)
+        lo, hi = hi, higher(hi)
     while hi - lo > 2 * tol + 1e-9 and len(runs) < max_runs:
         mid = round(0.5 * (lo + hi), 4)
         if outcome(mid):

@@ -1,0 +1,112 @@
+"""The time-step convergence study: v_th against the Courant factor, under the paper's von
+Mises rule f = min(1, Y^2/(3 J2)) and under its dt -> 0 limit, the radial return
+f = sqrt(min(1, Y^2/(3 J2))) (material.von_mises_factor).
+
+A step that overshoots the yield surface by a fraction d comes back below it by about d
+under the paper's rule, an O(dt) weakening; the radial return lands on the surface.  So
+v_th(cfl) under the paper's rule should approach the radial-return value as cfl -> 0.
+
+Records: ``data/study/timestep/<rule>-cfl<c>/<tier>/p<version>/``, one per run, written by
+:func:`bisect_family` through the ordinary bisection; the frozen setting's own point (the
+paper's rule at the version's cfl) is read from the tier records.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..physics import PHYSICS_VERSION, frozen_settings
+from .published import Bracket, Scenario, bracket_of
+from .records import load_records, study_root
+
+#: the material rules compared (MaterialVariant fields)
+RULES = {"paper": {}, "radial": {"radial_return": True}}
+
+#: the Courant factors measured
+CFLS = (0.15, 0.2, 0.3, 0.4, 0.6)
+
+
+@dataclass(frozen=True)
+class Family:
+    """A configuration at a tier, with the frozen v3 threshold the bisection starts from."""
+
+    name: str
+    config: tuple  # (phi, R_t [m], R_p [m])
+    tier: str
+    v3_threshold: float  # m/s, from the committed v3 tier records
+
+
+FAMILIES = {f.name: f for f in (
+    Family("reference 10.4 mm", (0.35, 0.10, 0.06), "x4", 19.63),
+    Family("reference 7.8 mm", (0.35, 0.10, 0.06), "x3", 16.87),
+    Family("10cm-6cm-25% 10.4 mm", (0.25, 0.10, 0.06), "x4", 16.76),
+    Family("10cm-6cm-15% 10.4 mm", (0.15, 0.10, 0.06), "x4", 11.56),
+)}
+
+
+def check_rule(rule: str) -> str:
+    if rule not in RULES:
+        raise ValueError(f"rule={rule!r} is unknown; valid: {sorted(RULES)}")
+    return rule
+
+
+def study_name(rule: str, cfl: float) -> str:
+    return f"timestep/{check_rule(rule)}-cfl{cfl:g}"
+
+
+def is_frozen_point(rule: str, cfl: float, version: int = PHYSICS_VERSION) -> bool:
+    """Whether (rule, cfl) is the frozen setting of ``version`` (its records are the tier's)."""
+    from ..physics import frozen_material
+    return (cfl == frozen_settings(version).cfl
+            and frozen_material(version).radial_return == bool(RULES[rule]))
+
+
+def family_root(rule: str, cfl: float, version: int = PHYSICS_VERSION):
+    """The records root of a (rule, cfl) point: the tier records for the frozen point."""
+    return None if is_frozen_point(rule, cfl, version) else study_root(study_name(rule, cfl))
+
+
+def bisect_family(family: str, rule: str, cfl: float, tol: float = 0.25,
+                  threads: int = 1, max_runs: int = 10,
+                  version: int = PHYSICS_VERSION) -> dict:
+    """v_th of a family at one (rule, cfl) to +-tol, seeded at the v3 threshold +- tol and
+    widened by steps of 2 tol, 4 tol, ... (runs already recorded are reused)."""
+    fam = FAMILIES[family]
+    check_rule(rule)
+    from .runs import bisect_threshold
+    v0 = fam.v3_threshold
+    return bisect_threshold(fam.config, fam.tier, tol=tol, root=family_root(rule, cfl, version),
+                            bracket=Bracket(round(v0 - tol, 4), round(v0 + tol, 4)),
+                            max_runs=max_runs, threads=threads,
+                            settings=dict(cfl=cfl), material=RULES[rule], step=2 * tol,
+                            physics_version=version)
+
+
+def family_runs(family: str, rule: str, cfl: float, version: int = PHYSICS_VERSION) -> list:
+    """The finished records of a family at one (rule, cfl): (v, record) sorted by v."""
+    fam = FAMILIES[family]
+    recs = load_records(fam.tier, family_root(rule, cfl, version), version)
+    out = [(sc.v, r) for sc, r in recs.items()
+           if sc.config == fam.config and r.get("status") == "ok"
+           and sc == Scenario(*fam.config, sc.v)]
+    return sorted(out, key=lambda x: x[0])
+
+
+def vth_table(families=None, rules=tuple(RULES), cfls=CFLS,
+              version: int = PHYSICS_VERSION) -> list[dict]:
+    """One row per (family, rule, cfl) with records: the bracket from the records, its
+    v_th and half-width, the runs and their wall time, and the mean steps per run."""
+    rows = []
+    for fam in families or FAMILIES:
+        for rule in rules:
+            for cfl in cfls:
+                runs = family_runs(fam, rule, cfl, version)
+                if not runs:
+                    continue
+                b = bracket_of([(v, bool(r["growth"])) for v, r in runs])
+                rows.append(dict(family=fam, rule=rule, cfl=cfl, v_grow=b.v_grow,
+                                 v_frag=b.v_frag, v_th=b.v_th, err=b.err, bracket=b.kind,
+                                 runs=len(runs),
+                                 wall_min=sum(r["wall_s"] for _, r in runs) / 60,
+                                 steps_mean=sum(r["steps"] for _, r in runs) / len(runs),
+                                 frozen=is_frozen_point(rule, cfl, version)))
+    return rows
