@@ -8,6 +8,13 @@ from pathlib import Path
 from . import __version__
 
 
+def _directory(text: str) -> Path:
+    """A path option: never empty (Path('') would be the current directory)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path: give a directory")
+    return Path(text)
+
+
 def _add_run(sub):
     p = sub.add_parser("run", help="simulate one head-on collision and print its JSON record")
     p.add_argument("--rt", type=float, default=10.0, help="target radius [cm] (default 10)")
@@ -24,8 +31,11 @@ def _add_run(sub):
                    help="3d | axisym (rings in (r, z), porosph.axisym; default 3d)")
     p.add_argument("--device", default="cpu",
                    help="cpu | gpu (3-D pair loop on a CUDA GPU, porosph.gpu; default cpu)")
-    p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG")
-    p.add_argument("--rotate-projectile", type=float, default=0.0, metavar="DEG")
+    p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG",
+                   help="rotate the target's lattice about the y axis, across the collision "
+                        "axis [deg] (default 0)")
+    p.add_argument("--rotate-projectile", type=float, default=0.0, metavar="DEG",
+                   help="rotate the projectile's lattice about the y axis [deg] (default 0)")
     p.add_argument("--t-end", type=float, default=1.0, help="physical end time [s] (default 1)")
     p.add_argument("--check-interval", type=float, default=0.01,
                    help="time between fragment checks [s] (default 0.01)")
@@ -36,8 +46,9 @@ def _add_run(sub):
                         "porosph.simulation.DecisionRule)")
     p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
                    help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
-    p.add_argument("--out", type=Path, default=None, help="directory for record and snapshots")
-    p.add_argument("--checkpoint", type=Path, default=None, metavar="FILE.npz",
+    p.add_argument("--out", type=_directory, default=None,
+                   help="directory for record and snapshots")
+    p.add_argument("--checkpoint", type=_directory, default=None, metavar="FILE.npz",
                    help="3-D runs: keep the run's state in FILE (every 10 min and on "
                         "--max-wall); started again with the same FILE, the run continues")
     p.add_argument("--max-wall", type=float, default=None, metavar="S",
@@ -49,19 +60,53 @@ def _add_run(sub):
                    help="frozen setting and material model of this physics version "
                         "(porosph.physics; default: the pipeline's)")
     g = p.add_argument_group("numerical setting (frozen defaults; change only for studies)")
-    g.add_argument("--h-factor", type=float, default=None)
-    g.add_argument("--kernel", default=None, help="cubic | wendland")
-    g.add_argument("--alpha", type=float, default=None)
-    g.add_argument("--beta", type=float, default=None)
-    g.add_argument("--cfl", type=float, default=None)
+    g.add_argument("--h-factor", type=float, default=None,
+                   help="smoothing length / lattice spacing, in [0.8, 3] (frozen: 1.2)")
+    g.add_argument("--kernel", default=None, help="cubic | wendland (frozen: cubic)")
+    g.add_argument("--alpha", type=float, default=None,
+                   help="linear artificial viscosity, in [0, 10] (frozen: 1)")
+    g.add_argument("--beta", type=float, default=None,
+                   help="quadratic artificial viscosity, in [0, 20] (frozen: 2)")
+    g.add_argument("--cfl", type=float, default=None,
+                   help="Courant factor of the time step, in [0.001, 1] (frozen: the "
+                        "physics version's)")
     p.set_defaults(func=cmd_run)
+
+
+def _version(args) -> int:
+    """The physics version a run uses: --physics-version, else its geometry's default."""
+    from .physics import check_version, default_version
+    from .scenes import GEOMETRIES
+    if args.geometry not in GEOMETRIES:
+        raise ValueError(f"--geometry {args.geometry!r} is unknown; valid: {list(GEOMETRIES)}")
+    if args.physics_version is not None:
+        return check_version(args.physics_version)
+    return default_version(args.geometry)
 
 
 def _settings(args):
     from .physics import frozen_settings
     kw = {k: getattr(args, k) for k in ("h_factor", "kernel", "alpha", "beta", "cfl")
           if getattr(args, k) is not None}
-    return frozen_settings(args.physics_version, **kw)
+    try:
+        return frozen_settings(_version(args), **kw)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"--{str(e).replace('_', '-')}") from None
+
+
+def check_radii_cm(rt, rp) -> None:
+    """--rt and --rp in the CLI's units (cm), before they become metres."""
+    from . import checks
+    from .scenes import R_MAX
+    checks.number("--rt", rt, 0.0, R_MAX * 100, lo_open=True, unit="target radius, cm")
+    checks.number("--rp", rp, 0.0, rt, lo_open=True,
+                  unit=f"projectile radius, cm, at most --rt {rt:g}")
+
+
+def check_out(out) -> None:
+    from . import checks
+    if out is not None:
+        checks.writable_dir("--out", out)
 
 
 def _check_run_args(args):
@@ -71,16 +116,30 @@ def _check_run_args(args):
     from .naming import record_stem
     from .simulation import check_run_options
     from .solver import solver_class
-    validate_collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
-                       args.spacing_mm / 1000.0)
+    from .scenes import MAX_PARTICLES, estimated_particles
+    check_radii_cm(args.rt, args.rp)
+    checks.positive("--spacing-mm", args.spacing_mm, "mm")
+    n = estimated_particles(args.rt / 100.0, args.rp / 100.0, args.spacing_mm / 1000.0)
+    if not n <= MAX_PARTICLES:
+        raise ValueError(f"--spacing-mm {args.spacing_mm:g} is too fine for --rt {args.rt:g} "
+                         f"--rp {args.rp:g}: about {n:.3g} particles, more than "
+                         f"{MAX_PARTICLES:,} (memory)")
+    try:
+        validate_collision(args.rt / 100.0, args.rp / 100.0, args.phi, args.v,
+                           args.spacing_mm / 1000.0)
+    except ValueError as e:
+        raise ValueError(str(e).replace("spacing=", "--spacing-mm (in metres) ")) from None
     for name in ("rotate_target", "rotate_projectile"):
         checks.number(f"--{name.replace('_', '-')}", getattr(args, name), -360, 360,
                       unit="degrees")
     if args.threads is not None:
         import numba
         checks.whole("--threads", args.threads, 1, numba.config.NUMBA_NUM_THREADS)
+    check_out(args.out)
     if args.out is not None:
-        checks.writable_dir("--out", args.out)
+        checks.writable_file("--out (its record)", args.out / (record_stem(dict(
+            R_t=args.rt / 100, R_p=args.rp / 100, phi=args.phi, v=args.v,
+            spacing=args.spacing_mm / 1000)) + ".json"))
     if args.snapshot_interval is not None and args.out is None:
         raise ValueError("--snapshot-interval needs --out DIR")
     snap = None
@@ -113,7 +172,7 @@ def cmd_run(args) -> int:
 
     from .physics import frozen_material
     settings = _settings(args)
-    material = frozen_material(args.physics_version)
+    material = frozen_material(_version(args))
     _check_run_args(args)
     if args.threads is not None:
         set_threads(args.threads)
@@ -173,13 +232,15 @@ def _add_pipeline(sub):
     p.add_argument("--subset", default="all",
                    help="all | brackets | projectile_size | target_size | constant_ratio | "
                         "porosity")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--workers", type=int, default=None,
+                   help="runs at once (default: cores / threads)")
     p.add_argument("--threads", type=int, default=None, help="numba threads per worker")
     p.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address ('local' for a LocalCluster)")
     p.add_argument("--max-wall", type=float, default=None, help="per-run wall limit [s]")
-    p.add_argument("--root", type=Path, default=None, help="results root (data/results)")
-    p.add_argument("--rerun-failed", action="store_true")
+    p.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
+    p.add_argument("--rerun-failed", action="store_true",
+                   help="run again the scenarios whose record says the run failed")
     p.add_argument("--full-length", action="store_true",
                    help="run growth to 1 s instead of stopping once decided (validation)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
@@ -189,35 +250,38 @@ def _add_pipeline(sub):
     c.add_argument("--tier", default=["ci"], nargs="+",
                    help="one tier, or several (e.g. x4 a4 a1) for a side-by-side table")
     c.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
-    c.add_argument("--root", type=Path, default=None)
-    c.add_argument("--out", type=Path, default=None, help="directory for the CSV files")
+    c.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
+    c.add_argument("--out", type=_directory, default=None, help="directory for the CSV files")
     _add_version(c)
     c.set_defaults(func=cmd_compare)
     bl = sub.add_parser("baseline", help="write the CI baseline from committed records")
-    bl.add_argument("--tier", default="ci")
-    bl.add_argument("--subset", default="brackets")
+    bl.add_argument("--tier", default="ci", help="tier of the records (default ci = x4)")
+    bl.add_argument("--subset", default="brackets",
+                    help="table rows measured (see sweep --subset; default brackets)")
     bl.add_argument("--limit", type=int, default=None, help="first N scenarios of the subset")
     bl.add_argument("--budget-s", type=float, default=None,
                     help="choose the bracketing pairs that fit this wall time on 2 workers")
-    bl.add_argument("--root", type=Path, default=None)
-    bl.add_argument("--out", type=Path, default=None)
+    bl.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
+    bl.add_argument("--out", type=_directory, default=None,
+                    help="baseline file (default data/baselines/<tier>-p<version>.json)")
     _add_version(bl)
     bl.set_defaults(func=cmd_baseline)
     ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
-    ck.add_argument("--baseline", type=Path, default=None,
+    ck.add_argument("--baseline", type=_directory, default=None,
                     help="one baseline (default: every data/baselines/*.json)")
-    ck.add_argument("--workers", type=int, default=2)
+    ck.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
     ck.set_defaults(func=cmd_check)
     bk = sub.add_parser("book", help="execute every notebook with papermill and build the book")
     bk.set_defaults(func=cmd_book)
     b = sub.add_parser("bisect", help="our v_th of one configuration by bisection")
-    b.add_argument("--rt", type=float, default=10.0)
-    b.add_argument("--rp", type=float, default=6.0)
-    b.add_argument("--phi", type=float, default=0.35)
-    b.add_argument("--tier", default="ci")
+    b.add_argument("--rt", type=float, default=10.0, help="target radius [cm] (default 10)")
+    b.add_argument("--rp", type=float, default=6.0, help="projectile radius [cm] (default 6)")
+    b.add_argument("--phi", type=float, default=0.35,
+                   help="initial filling factor, in (0.12, 0.58) (default 0.35)")
+    b.add_argument("--tier", default="ci", help="resolution tier (see sweep; default ci)")
     b.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
-    b.add_argument("--root", type=Path, default=None)
+    b.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
     b.add_argument("--lo", type=float, default=None,
                    help="start bracket: a speed expected to grow (default: published)")
     b.add_argument("--hi", type=float, default=None,
@@ -325,15 +389,29 @@ def cmd_compare(args) -> int:
     res = rp.compare(tiers[0], root=args.root, out_dir=args.out,
                      physics_version=args.physics_version)
     print(rp.format_comparison(res))
+    if not res["summary"]["rows_simulated"]:
+        where = rp.record_dir(tiers[0], args.root, res["summary"]["physics_version"])
+        print(f"porosph compare: no records of tier {tiers[0]} in {where} (POROSPH_DATA "
+              "or --root set where records live)", file=sys.stderr)
     return 0
 
 
 def cmd_bisect(args) -> int:
-    from . import io
+    from . import checks, io
     from . import replication as rp
     from .scenes import validate_bodies
+    check_radii_cm(args.rt, args.rp)
     validate_bodies(args.rt / 100, args.rp / 100, args.phi)
     rp.tier_for(args.tier, args.geometry)
+    for name in ("lo", "hi"):
+        if getattr(args, name) is not None:
+            checks.number(f"--{name}", getattr(args, name), 0.0, 30.0, lo_open=True,
+                          unit="m/s")
+    if args.lo is not None and args.hi is not None and not args.lo < args.hi:
+        raise ValueError(f"--lo {args.lo:g} must be below --hi {args.hi:g} (a speed that "
+                         "grows below one that fragments)")
+    if args.root is not None:
+        checks.writable_dir("--root", args.root)
     conf = (round(args.phi, 6), args.rt / 100, args.rp / 100)
     start = None
     if args.lo is not None or args.hi is not None:
@@ -363,16 +441,26 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as e:
+    except (ValueError, TypeError) as e:
         print(f"porosph: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:
-        # simulation.RunInterrupted (not imported here: --help stays fast): the checkpoint
-        # is written; exit with the shell's code for the signal
-        if getattr(e, "signum", None) is None:
-            raise
-        print(f"porosph: {e}", file=sys.stderr)
-        return 128 + e.signum
+        # simulation.RunInterrupted (not imported here: --help stays fast) has written the
+        # checkpoint; either way one line and the shell's code for the signal
+        signum = getattr(e, "signum", None)
+        print(f"porosph: {e}" if signum else "porosph: interrupted (Ctrl-C); finished "
+              "records are kept, a sweep resumes where it stopped", file=sys.stderr)
+        return 128 + (signum or 2)
+    except BrokenPipeError:  # e.g. `porosph compare | head`: the reader left
+        import os
+        try:  # no second error when Python flushes stdout at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 0
+    except (FileNotFoundError, IsADirectoryError, PermissionError) as e:
+        print(f"porosph: error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

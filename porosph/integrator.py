@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from numbers import Real
 
 import numba as nb
 import numpy as np
@@ -71,9 +72,11 @@ class NumericalSettings:
                              ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
                              ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0)):
             val = getattr(self, name)
-            if isinstance(val, bool) or not isinstance(val, (int, float)) \
-                    or not (lo <= val <= hi):
+            if isinstance(val, bool) or not isinstance(val, Real):
+                raise TypeError(f"{name}={val!r} must be a number in [{lo}, {hi}]")
+            if not (lo <= val <= hi):
                 raise ValueError(f"{name}={val!r} is outside its valid range [{lo}, {hi}]")
+            object.__setattr__(self, name, float(val))
 
 
 def set_threads(threads: int) -> None:
@@ -212,6 +215,9 @@ class Integrator:
     def __init__(self, particles: Particles, spacing: float,
                  settings: NumericalSettings | None = None, rho_s: float = RHO_S,
                  pairs: str = "half", material: MaterialVariant | None = None):
+        from . import checks
+        checks.positive("spacing", spacing, "lattice spacing, metres")
+        checks.positive("rho_s", rho_s, "matrix density, kg/m^3")
         self.P = particles
         self.settings = settings or NumericalSettings()
         self.material = material or MaterialVariant()

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from numbers import Real
 
 import numba as nb
 import numpy as np
@@ -261,6 +262,13 @@ class MaterialVariant:
     sigma_floor_phi: float = 0.0
 
     def __post_init__(self):
+        for name in ("radial_return", "tension_update"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise TypeError(f"{name}={getattr(self, name)!r} must be True or False")
+        for name in ("sigma_factor", "shear_to_bulk", "shear_factor", "sigma_floor_phi"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, Real) or math.isnan(v):
+                raise TypeError(f"{name}={v!r} must be a number")
         if not (self.sigma_floor_phi == 0.0 or PHI_1 < self.sigma_floor_phi < 0.2):
             raise ValueError(f"sigma_floor_phi={self.sigma_floor_phi!r} must be 0 (Sigma = 0 "
                              f"below phi1) or in ({PHI_1}, 0.2)")

@@ -15,6 +15,7 @@ axis z) about its centre, as in the paper's appendix tests.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 
 import numpy as np
 
@@ -133,12 +134,19 @@ class CollisionScene:
 #: m/s"), the tables reach 27.5 m/s; beyond it the material model does not apply.
 V_MAX = 30.0
 
+#: the largest body radius accepted [m] (the paper's bodies are 2-15 cm)
+R_MAX = 1.0
+
+#: the most particles a scene may hold (the paper's reference has ~290,000; 24 GiB holds
+#: a few million with their neighbour lists)
+MAX_PARTICLES = 4_000_000
+
 
 def validate_bodies(R_t, R_p, phi, v=None) -> None:
     """Raise ValueError naming the first invalid body parameter and its valid range: the
     paper's set-up has a target at least as large as the projectile."""
     check_filling_factor(phi, "phi")
-    checks.positive("R_t", R_t, "target radius, metres")
+    checks.number("R_t", R_t, 0.0, R_MAX, lo_open=True, unit="target radius, metres")
     checks.number("R_p", R_p, 0.0, float(R_t), lo_open=True,
                   unit=f"projectile radius, metres, at most R_t={float(R_t):g}")
     if v is not None:
@@ -146,11 +154,37 @@ def validate_bodies(R_t, R_p, phi, v=None) -> None:
                       unit="collision speed, m/s; the paper's model holds to ~30 m/s")
 
 
+def validate_lattice(lattice="cubic", anchor="corner", rotate_target=0.0,
+                     rotate_projectile=0.0, jitter=0.0) -> None:
+    """Raise ValueError naming the first invalid lattice parameter and its valid values."""
+    if not isinstance(lattice, str) or lattice not in LATTICES:
+        raise ValueError(f"lattice={lattice!r} is unknown; valid: {list(LATTICES)}")
+    if not isinstance(anchor, str) or anchor not in ANCHORS:
+        raise ValueError(f"anchor={anchor!r} is unknown; valid: {list(ANCHORS)}")
+    for name, deg in (("rotate_target", rotate_target),
+                      ("rotate_projectile", rotate_projectile)):
+        checks.number(name, deg, -360.0, 360.0, unit="degrees")
+    checks.number("jitter", jitter, 0.0, 0.5, hi_open=True, unit="fraction of the spacing")
+
+
+def estimated_particles(R_t: float, R_p: float, spacing: float) -> float:
+    """About how many particles two spheres hold on a lattice of ``spacing`` (inf where
+    spacing**3 underflows)."""
+    cube = float(spacing) ** 3
+    return 4.0 / 3.0 * math.pi * (R_t ** 3 + R_p ** 3) / cube if cube > 0 else math.inf
+
+
 def validate_collision(R_t, R_p, phi, v, spacing):
     """Raise ValueError naming the first invalid parameter and its valid range."""
     validate_bodies(R_t, R_p, phi, v)
     checks.positive("spacing", spacing, "metres")
     rmin = min(R_t, R_p)
+    n = estimated_particles(R_t, R_p, spacing)
+    if not n <= MAX_PARTICLES:
+        finest = (4.0 / 3.0 * math.pi * (R_t ** 3 + R_p ** 3) / MAX_PARTICLES) ** (1 / 3)
+        raise ValueError(f"spacing={spacing:g} m is too fine: about {n:.3g} particles for "
+                         f"these bodies, more than {MAX_PARTICLES:,} (memory); it must be >= "
+                         f"{finest:.3g} m")
     if spacing > 2 * rmin / MIN_ACROSS:
         raise ValueError(f"spacing={spacing} is too coarse: it must be <= "
                          f"{2 * rmin / MIN_ACROSS:.4g} m to put >= {MIN_ACROSS} particles "
@@ -170,18 +204,12 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     masses; for porosph.axisym), only the cubic lattice, unrotated.  ``'quarter'``: the
     quarter x > 0, y > 0 of the mirror-symmetric centred lattice (porosph.symmetry); m_t
     and m_p are the full bodies' masses, n_t and n_p the simulated particles."""
+    checks.number("v", v, 0.0, V_MAX, lo_open=True, unit="collision speed, m/s")
     validate_collision(R_t, R_p, phi, v, spacing)
     # h_factor: the range NumericalSettings accepts; the gap 2h keeps the bodies apart
     checks.number("h_factor", h_factor, 0.8, 3.0, unit="smoothing length / spacing")
-    checks.number("jitter", jitter, 0.0, 0.5, hi_open=True, unit="fraction of the spacing")
     checks.positive("rho_s", rho_s, "matrix density, kg/m^3")
-    for name, deg in (("rotate_target", rotate_target),
-                      ("rotate_projectile", rotate_projectile)):
-        checks.number(name, deg, -360.0, 360.0, unit="degrees")
-    if lattice not in LATTICES:
-        raise ValueError(f"lattice={lattice!r} is unknown; valid: {list(LATTICES)}")
-    if anchor not in ANCHORS:
-        raise ValueError(f"anchor={anchor!r} is unknown; valid: {list(ANCHORS)}")
+    validate_lattice(lattice, anchor, rotate_target, rotate_projectile, jitter)
     if geometry not in GEOMETRIES:
         raise ValueError(f"geometry={geometry!r} is unknown; valid: {list(GEOMETRIES)}")
     axisym = geometry == "axisym"

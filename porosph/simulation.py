@@ -88,10 +88,15 @@ def check_stop_after_steps(n, checkpointed: bool) -> None:
         raise ValueError(f"stop_after_steps must be a whole number >= 1, got {n!r}")
 
 
+#: the longest physical time a run may ask for [s] (the paper's runs end at 1 s)
+T_END_MAX = 10.0
+
+
 def check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, max_wall_s,
                       link_factor, checkpoint_path, checkpoint_every_s=600.0) -> None:
     """Refuse run options out of range (one line naming the option), before any work."""
-    checks.positive("t_end", t_end, "seconds")
+    # the paper runs 1 s; longer runs are allowed up to T_END_MAX
+    checks.number("t_end", t_end, 0.0, T_END_MAX, lo_open=True, unit="seconds")
     # a check is also made at t_end, so an interval longer than the run is harmless
     checks.positive("check_interval", check_interval, "seconds")
     if snapshot_interval is not None:
@@ -234,7 +239,8 @@ class _Run:
         self.updates += integ.P.n
         self.dts.append(dt)
         tally_dt_limit(self.dt_steps, integ)
-        self.bar.update(dt)
+        # the last step may end past t_end: the bar stops at its total
+        self.bar.update(max(0.0, min(dt, self.bar.total - self.bar.n)))
         return None if math.isfinite(dt) and dt > 0 else "nan"
 
     def check(self):
@@ -439,11 +445,14 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     lock = (io.exclusive(checkpoint_lock(ckpt), f"checkpoint {ckpt}") if ckpt
             else contextlib.nullcontext())
     with lock:
+        if ckpt:  # what a write killed mid-way left: no live writer while we hold the lock
+            for p in ckpt.parent.glob(f".{ckpt.name}.*{io.TEMP_SUFFIX}"):
+                p.unlink(missing_ok=True)
         if snapshot_path:
             run.open_snapshots(snapshot_path, snapshot_interval)
         run.resume()
         run.start_clock()
-        run.bar = tqdm(total=t_end, initial=run.integ.t, unit="s", desc=run.rec["name"],
+        run.bar = tqdm(total=t_end, initial=min(run.integ.t, t_end), unit="s", desc=run.rec["name"],
                        disable=not progress,
                        bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]")
         run.signals, restore_signals = _defer_signals(ckpt is not None)

@@ -23,7 +23,7 @@ def test_dry_run_prints_scene(capsys):
 
 
 @pytest.mark.parametrize("args,word", [
-    (["--phi", "0.7"], "phi"), (["--rp", "0"], "R_p"), (["--v", "-1"], "v="),
+    (["--phi", "0.7"], "phi"), (["--rp", "0"], "--rp"), (["--v", "-1"], "v="),
     (["--spacing-mm", "60"], "spacing"), (["--lattice", "bcc"], "lattice"),
     (["--anchor", "middle"], "anchor"), (["--t-end", "0"], "t_end"),
 ])
@@ -84,8 +84,9 @@ def test_interrupted_run_exits_with_the_signal_code(monkeypatch, capsys):
     assert main(["run", "--quiet", "--spacing-mm", "12", "--checkpoint", "c.npz"]) == 143
     err = capsys.readouterr().err.strip()
     assert err.startswith("porosph: X stopped by signal 15") and "\n" not in err
-    # a plain Ctrl-C outside a checkpointed run is not swallowed
+    # a plain Ctrl-C outside a checkpointed run: one line too, exit 130 (128 + SIGINT)
     monkeypatch.setattr(simulation, "run_collision",
                         lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt()))
-    with pytest.raises(KeyboardInterrupt):
-        main(["run", "--quiet", "--spacing-mm", "12"])
+    assert main(["run", "--quiet", "--spacing-mm", "12"]) == 130
+    err = capsys.readouterr().err.strip()
+    assert "interrupted" in err and "\n" not in err

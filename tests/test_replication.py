@@ -459,3 +459,27 @@ def test_bisection_refuses_a_bad_step_before_any_run(tmp_path, monkeypatch):
     monkeypatch.setattr(rp.runs, "run_scenario", lambda *a, **k: pytest.fail("ran"))
     with pytest.raises(ValueError, match="step"):
         rp.bisect_threshold((0.35, 0.10, 0.06), "x4", root=tmp_path, step=-1.0)
+
+
+def test_quarter_tiers_imply_their_lattice(tmp_path, monkeypatch):
+    """A table row (paper's corner lattice) runs on a q tier as its axis-centred twin: a
+    record, never a failed one; a rotated lattice is refused before anything is written."""
+    sc = rp.Scenario(0.35, 0.10, 0.06, 12.0)
+    rec = rp.run_scenario(sc, "q4", root=tmp_path, t_end=0.001)
+    assert rec["status"] != "failed" and rec["scenario"]["anchor"] == "centred"
+    assert rp.record_path(rp.tier_scenario(sc, "q4"), "q4", tmp_path).exists()
+    with pytest.raises(ValueError, match="axis-centred"):
+        rp.run_scenario(rp.Scenario(0.35, 0.10, 0.06, 12.0, rotate_projectile=20.0), "q4",
+                        root=tmp_path / "rot")
+    assert not (tmp_path / "rot").exists()
+    seen = []
+
+    def fake_run(s, tier, root=None, threads=None, **kw):
+        seen.append(s.anchor)
+        return dict(status="ok", growth=s.v < 15.0)
+    monkeypatch.setattr(rp.runs, "run_scenario", fake_run)
+    res = rp.bisect_threshold((0.35, 0.10, 0.06), "q4", tol=1.0, root=tmp_path / "b",
+                              bracket=rp.Bracket(12.0, 18.0))
+    assert res["converged"] and set(seen) == {"centred"}
+    got = rp.sweep([sc], "q4", root=tmp_path, workers=1, progress=False)
+    assert list(got) == [sc]  # keyed by the scenario asked for

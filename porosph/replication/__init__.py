@@ -31,10 +31,10 @@ from .published import (PUBLISHED, Bracket, Scenario, bracket_of,  # noqa: F401
                         published_runs, select)
 from .records import (baselines_root, data_root, lattice_bracket, lattice_records,  # noqa: F401
                       load_records, near_threshold, record_dir, record_lock, record_path,
-                      record_problem, record_row, results_root, snapshot_path,
+                      record_name_problem, record_problem, record_row, results_root, snapshot_path,
                       snapshots_root, study_root, unfinished_records,
                       unfinished_root)
 from .runs import (bisect_threshold, keep_unfinished, run_scenario, scene_of,  # noqa: F401
                    snapshot_run, sweep)
 from .tiers import (GEOMETRIES, PAPER_SPACING_MM, TIER_ALIASES, TIERS, tier_for,  # noqa: F401
-                    tier_geometry, tier_name, tier_spacing)
+                    tier_geometry, tier_name, tier_scenario, tier_spacing)

@@ -13,7 +13,7 @@ from .. import io
 from ..physics import check_version
 from .tiers import tier_name, tier_version
 from .published import Scenario, bracketing_scenarios
-from .records import load_records
+from .records import load_records, record_dir
 from .runs import sweep
 from .comparison import outcome_agreement
 
@@ -30,7 +30,10 @@ def make_baseline(tier: str, scenarios, root: Path | None = None,
     recs = load_records(tier, root, physics_version)
     missing = [s.name for s in scenarios if s not in recs]
     if missing:
-        raise ValueError(f"no record at tier {tier} for: {', '.join(missing)}")
+        more = f" and {len(missing) - 3} more" if len(missing) > 3 else ""
+        raise ValueError(f"no record at tier {tier} in {record_dir(tier, root, physics_version)}"
+                         f" for {len(missing)} of {len(scenarios)} scenarios: "
+                         f"{', '.join(missing[:3])}{more} (run porosph sweep first)")
     sel = {s: recs[s] for s in scenarios}
     ag = outcome_agreement(sel)
     return dict(tier=tier_name(tier), physics_version=physics_version,

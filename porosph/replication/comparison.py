@@ -13,8 +13,8 @@ import numpy as np
 from .. import io
 from ..physics import PHYSICS_VERSION, runs_in
 from .tiers import (PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing,
-                    tier_version)
-from .published import PUBLISHED, published_brackets, published_runs
+                    tier_version, tier_scenario)
+from .published import PUBLISHED, Scenario, published_brackets, published_runs
 from .records import lattice_bracket, lattice_records, load_records, near_threshold
 
 
@@ -48,7 +48,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     row_out = []
     for r in rows:
         sc = r["scenario"]
-        rec = recs.get(sc)
+        rec = recs.get(tier_scenario(sc, tier))
         ok = rec is not None and rec.get("status") == "ok"
         g = bool(rec["growth"]) if ok else None
         row_out.append(dict(table=r["table"], name=r["name"], phi=sc.phi, R_t_cm=sc.R_t * 100,
@@ -64,7 +64,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     conf_out = []
     for c, pb in pub_b.items():
         # table rows and extra (bisection) runs of the configuration, paper's lattice
-        ob = lattice_bracket(recs, c)
+        ob = lattice_bracket(recs, c, anchor=tier_scenario(Scenario(*c, 1.0), tier).anchor)
         inside = None
         delta = None
         if pb.v_th is not None and ob.v_th is not None:

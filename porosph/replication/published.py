@@ -29,8 +29,10 @@ class Scenario:
     jitter: float = 0.0
 
     def __post_init__(self):
-        from ..scenes import validate_bodies
+        from ..scenes import validate_bodies, validate_lattice
         validate_bodies(self.R_t, self.R_p, self.phi, self.v)
+        validate_lattice(self.lattice, self.anchor, self.rotate_target,
+                         self.rotate_projectile, self.jitter)
 
     @property
     def config(self):

@@ -3,6 +3,7 @@ queries on one tier's records."""
 from __future__ import annotations
 
 from pathlib import Path
+import math
 import os
 
 from .. import checks
@@ -83,9 +84,28 @@ def record_problem(rec) -> str | None:
     if status == "ok":
         if not isinstance(rec.get("growth"), bool):
             return "status 'ok' without a growth outcome (true/false)"
-        for k in ("m1", "m_t"):
-            if isinstance(rec.get(k), bool) or not isinstance(rec.get(k), (int, float)):
-                return f"status 'ok' without a number '{k}'"
+        for k in ("m1", "m_t", "m_p", "E_init", "E_diss"):
+            x = rec.get(k)
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                return f"status 'ok' without a finite number '{k}' (got {x!r})"
+        for k in ("m_t", "m_p", "E_init"):
+            if rec[k] <= 0:
+                return f"'{k}' = {rec[k]!r} is not positive"
+        if rec["m1"] < 0:
+            return f"'m1' = {rec['m1']!r} is negative"
+        from ..diagnostics import grew
+        if rec["growth"] != grew(rec["m1"], rec["m_t"]):
+            return (f"'growth' = {rec['growth']} contradicts m1 = {rec['m1']!r} against "
+                    f"m_t = {rec['m_t']!r} (growth means m1 > m_t beyond round-off)")
+    return None
+
+
+def record_name_problem(path: Path, rec: dict, tier: str) -> str | None:
+    """Why a usable record cannot stand under its file name (None: it can): it must hold
+    the scenario its name says, at the tier's spacing."""
+    stem = Scenario(**rec["scenario"]).stem(tier_spacing(tier))
+    if stem != Path(path).stem:
+        return f"it holds the scenario of {stem}.json, not of its own name"
     return None
 
 
@@ -116,6 +136,8 @@ def load_records(tier: str, root: Path | None = None,
             why = record_problem(rec)
         except io.DamagedFile as e:
             why = str(e)
+        if why is None:
+            why = record_name_problem(p, rec, tier)
         if why is not None:
             msg = why if why.startswith("record ") else f"record {p} is damaged: {why}"
             warnings.warn(msg + "; ignored", RuntimeWarning, stacklevel=2)

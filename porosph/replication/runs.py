@@ -16,10 +16,11 @@ from .. import io
 from ..physics import FROZEN as PHYSICS_VERSIONS
 from ..physics import frozen_material, frozen_settings
 from ..solver import solver_class
-from .tiers import tier_geometry, tier_name, tier_spacing, tier_version
+from .tiers import tier_geometry, tier_name, tier_scenario, tier_spacing, tier_version
 from .published import Bracket, Scenario, published_brackets
 from .records import (load_records, record_dir, record_lock, record_path,
-                      record_problem, snapshot_path, unfinished_root)
+                      record_name_problem, record_problem, snapshot_path,
+                      unfinished_root)
 
 
 def scene_of(sc: Scenario, tier: str, h_factor: float = 1.2):
@@ -38,8 +39,24 @@ def _check_scene(sc: Scenario, tier: str) -> None:
     from ..scenes import validate_collision
     try:
         validate_collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier))
+        if tier_geometry(tier) == "quarter" and tier_scenario(sc, tier).anchor != "centred":
+            raise ValueError(f"quarter tier {tier_name(tier)} runs only the axis-centred "
+                             "cubic lattice, unrotated, without jitter (got lattice="
+                             f"{sc.lattice!r}, anchor={sc.anchor!r}, rotations "
+                             f"{sc.rotate_target:g}/{sc.rotate_projectile:g} deg, jitter "
+                             f"{sc.jitter:g})")
     except ValueError as e:
         raise ValueError(f"scenario {sc.name}: {e}") from None
+
+
+def check_version_runs(version: int, tier: str) -> None:
+    """Refuse a physics version that has no form in the tier's solver (ValueError)."""
+    from ..physics import runs_in
+    geometry = tier_geometry(tier)
+    if not runs_in(version, geometry):
+        raise ValueError(f"physics_version={version} is not available in the {geometry} "
+                         f"tier {tier_name(tier)} (gradient correction): valid there are "
+                         f"{[v for v in PHYSICS_VERSIONS if runs_in(v, geometry)]}")
 
 
 def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int | None = None,
@@ -65,47 +82,65 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
     from ..integrator import set_threads
-    from ..physics import runs_in
     from ..simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
     version = tier_version(tier, physics_version)
     _check_scene(sc, tier)
-    geometry = tier_geometry(tier)
-    if not runs_in(version, geometry):
-        raise ValueError(f"physics_version={version} is not available in the {geometry} "
-                         f"tier {tier_name(tier)} (gradient correction): valid there are "
-                         f"{[v for v in PHYSICS_VERSIONS if runs_in(v, geometry)]}")
+    sc = tier_scenario(sc, tier)
+    check_version_runs(version, tier)
+    # every argument checked here, before the try below turns errors into failed records
+    ns, mat = _check_run_arguments(version, settings, material, t_end, max_wall_s, root)
     if threads:
         set_threads(threads)
     path = record_path(sc, tier, root, version)
     try:
         with io.exclusive(record_lock(path), f"record {path}"):
-            return _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings,
-                                   material, checkpoint, stop_after_steps, version)
+            return _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, ns,
+                                   mat, checkpoint, stop_after_steps, version)
     except io.Busy as e:  # another sweep or bisection is running this scenario
         return dict(status="busy", error=str(e), scenario=asdict(sc))
 
 
-def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, settings, material,
+def _check_run_arguments(version, settings, material, t_end, max_wall_s, root):
+    """The frozen setting and material of ``version`` with the study overrides, and the run
+    options, checked (ValueError or TypeError naming the parameter)."""
+    from ..simulation import check_run_options
+    for name, d in (("settings", settings), ("material", material)):
+        if d is not None and not isinstance(d, dict):
+            raise TypeError(f"{name}={d!r} must be a dict of field overrides or None")
+    try:
+        ns = frozen_settings(version, **(settings or {}))
+        mat = frozen_material(version, **(material or {}))
+    except TypeError as e:  # an unknown field: name the valid ones
+        from dataclasses import fields
+        from ..integrator import NumericalSettings
+        from ..material import MaterialVariant
+        raise TypeError(f"{e}; valid settings: {[f.name for f in fields(NumericalSettings)]}, "
+                        f"material: {[f.name for f in fields(MaterialVariant)]}") from None
+    check_run_options(t_end, 0.01, None, None, max_wall_s, 1.0, None)
+    if root is not None:
+        checks.writable_dir("root", root)
+    return ns, mat
+
+
+def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, ns, mat,
                     checkpoint, stop_after_steps, version) -> dict:
     from ..simulation import DECIDING_STOPS, run_collision
     if path.exists():  # finished while this caller waited for the lock
         try:
             rec = io.read_json_object(path, "record")
-            if record_problem(rec) is None:
+            if record_problem(rec) is None and record_name_problem(path, rec, tier) is None:
                 return rec
         except io.DamagedFile:
             pass  # damaged: run it again and replace it
     t0 = time.perf_counter()
     try:
-        ns = frozen_settings(version, **(settings or {}))
         scene = scene_of(sc, tier, ns.h_factor)
         ck = path.with_suffix(".ckpt.npz") if checkpoint else None
         rec = run_collision(scene, ns, t_end=t_end, progress=False, max_wall_s=max_wall_s,
-                            early_stop=early_stop,
-                            material=frozen_material(version, **(material or {})),
+                            early_stop=early_stop, material=mat,
                             checkpoint_path=ck, stop_after_steps=stop_after_steps)
         rec["status"] = "ok" if rec["stop_reason"] in DECIDING_STOPS else rec["stop_reason"]
         if rec["status"] == "paused":
@@ -217,6 +252,8 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
 
     tier = tier_name(tier)
     version = tier_version(tier, physics_version)
+    check_version_runs(version, tier)
+    _check_run_arguments(version, settings, material, 1.0, max_wall_s, root)
     import numba
     ncores = min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
     if threads is not None:
@@ -229,9 +266,10 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         checks.writable_dir("root", root)
     if scheduler is not None:
         check_scheduler(scheduler)
-    scenarios = list(scenarios)
-    for s in scenarios:  # all refused before the first run, not one by one as failed records
+    asked = list(scenarios)
+    for s in asked:  # all refused before the first run, not one by one as failed records
         _check_scene(s, tier)
+    scenarios = [tier_scenario(s, tier) for s in asked]
     d = record_dir(tier, root, version)  # temporaries of a killed sweep, no writer alive:
     io.remove_stale_temps(d, lock_for=lambda name: record_lock(d / name))
     done = load_records(tier, root, version)  # damaged records are left out: run again
@@ -272,7 +310,7 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
     finally:
         bar.close()
     recs = load_records(tier, root, version)
-    return {s: recs[s] for s in dict.fromkeys(scenarios) if s in recs}
+    return {a: recs[s] for a, s in dict.fromkeys(zip(asked, scenarios)) if s in recs}
 
 
 def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = None,
@@ -312,6 +350,8 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     if root is not None:
         checks.writable_dir("root", root)
     version = tier_version(tier, physics_version)
+    check_version_runs(version, tier)
+    _check_run_arguments(version, settings, material, 1.0, None, root)
     checkpoint = checkpoint and solver_class(tier_geometry(tier)).checkpointable
     b = bracket or published_brackets().get(config) or Bracket(None, None)
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
@@ -319,10 +359,13 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     runs = []
 
     def outcome(v):
-        sc = Scenario(phi, R_t, R_p, round(v, 4), **lattice)
+        sc = tier_scenario(Scenario(phi, R_t, R_p, round(v, 4), **lattice), tier)
         rec = load_records(tier, root, version).get(sc) or run_scenario(
             sc, tier, root, threads, settings=settings, material=material,
             checkpoint=checkpoint, physics_version=version)
+        if rec.get("status") == "busy":
+            raise ValueError(f"{sc.name} at {tier} is being run by another sweep or bisection "
+                             "on this root: wait for it, or bisect into another root")
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))

@@ -57,3 +57,15 @@ def tier_version(tier: str, physics_version: int | None = None) -> int:
     if physics_version is not None:
         return check_version(physics_version)
     return default_version(tier_geometry(tier))
+
+
+def tier_scenario(sc, tier: str):
+    """The scenario (replication.Scenario) as a tier runs it: a quarter tier simulates only
+    the mirror-symmetric axis-centred lattice, so a scenario on the paper's default lattice
+    (cubic, corner-anchored, unrotated, no jitter) becomes its axis-centred twin there; any
+    other scenario is returned as it is (and a quarter tier refuses it)."""
+    from dataclasses import replace
+    if (tier_geometry(tier) != "quarter" or sc.anchor != "corner" or sc.lattice != "cubic"
+            or sc.rotate_target or sc.rotate_projectile or sc.jitter):
+        return sc
+    return replace(sc, anchor="centred")
