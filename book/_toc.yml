@@ -11,6 +11,7 @@ chapters:
   - file: chapters/fragment_porosity
   - file: chapters/numerical_tests
   - file: chapters/fidelity
+  - file: chapters/timestep
   - file: chapters/performance
   - file: chapters/fast_mode
   - file: chapters/pareto

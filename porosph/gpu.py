@@ -30,9 +30,16 @@ def cuda_module():
     """numba's CUDA module, or a RuntimeError saying what is missing."""
     if cuda is None:
         raise RuntimeError("device='gpu' needs numba-cuda (pip install numba-cuda)")
+    import os
     if not cuda.is_available():
         raise RuntimeError("device='gpu': no CUDA GPU is available here (set "
-                           "NUMBA_ENABLE_CUDASIM=1 to run the kernels in numba's simulator)")
+                           "NUMBA_ENABLE_CUDASIM=1 NUMBA_DISABLE_JIT=1 to run the kernels "
+                           "in numba's simulator)")
+    env = os.environ
+    if env.get("NUMBA_ENABLE_CUDASIM") == "1" and env.get("NUMBA_DISABLE_JIT") != "1":
+        raise RuntimeError("device='gpu' in numba's CUDA simulator also needs "
+                           "NUMBA_DISABLE_JIT=1 (the simulated threads call the shared "
+                           "pair functions as Python)")
     return cuda
 
 

@@ -13,6 +13,11 @@ alter an outcome is a new version (records of the old one are kept beside it).
   phi = 0.125 so stretched material keeps a shear strength; and dt <= 0.3 h / v_approach
   (no pair closes more than 0.3 h in a step before contact).  3-D solvers only: the
   axisymmetric solver has no corrected form.
+* **v4** -- v3 with the von Mises return put on the yield surface, S -> sqrt(f) S
+  (the radial return, the dt -> 0 limit of the paper's S -> f S, which leaves plastic flow
+  below the surface by O(dt)), at the same Courant factor 0.3: chosen from the time-step
+  study (replication.timestep; tests/test_timestep.py), where the paper's rule moves
+  thresholds with the step and the radial return does not beyond the bisection width.
 
 ``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
 axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):
@@ -30,6 +35,9 @@ FROZEN = {
     2: dict(settings={}, material={}),
     3: dict(settings=dict(gradient_correction=True, av_sound="bulk", approach_cfl=0.3),
             material=dict(sigma_floor_phi=0.125)),
+    4: dict(settings=dict(gradient_correction=True, av_sound="bulk", approach_cfl=0.3,
+                          cfl=0.3),
+            material=dict(sigma_floor_phi=0.125, radial_return=True)),
 }
 
 

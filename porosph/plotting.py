@@ -302,3 +302,36 @@ def settling_figure(runs, rule_fraction: float | None = None, ax=None):
     # beside the axes: the lines fill them
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig
+
+
+def timestep_figure(rows, families=None):
+    """v_th against the Courant factor, one panel per family (replication.timestep rows):
+    the paper's von Mises rule (black squares) and the radial return (red circles); the
+    frozen setting of the version in use is ringed.  Returns the matplotlib Figure."""
+    import matplotlib.pyplot as plt
+    fams = list(dict.fromkeys(families or [r["family"] for r in rows]))
+    fig, axes = plt.subplots(1, len(fams), figsize=(3.4 * len(fams), 3.6), squeeze=False)
+    style = {"paper": ("s", "k", "paper's rule f = min(1, Y²/3J₂)"),
+             "radial": ("o", "C3", "radial return √f")}
+    for ax, fam in zip(axes[0], fams):
+        for rule, (marker, color, label) in style.items():
+            got = sorted((r for r in rows if r["family"] == fam and r["rule"] == rule),
+                         key=lambda r: r["cfl"])
+            for r in got:
+                _bracket(ax, r["cfl"], r["v_grow"], r["v_frag"], color, marker, True, None)
+                if r.get("frozen"):
+                    ax.plot([r["cfl"]], [r["v_th"] or r["v_grow"] or r["v_frag"]], "o",
+                            ms=14, mfc="none", mec="0.5")
+            done = [r for r in got if r["v_th"] is not None]
+            ax.plot([r["cfl"] for r in done], [r["v_th"] for r in done], "-", color=color,
+                    lw=0.8, alpha=0.6)
+            ax.plot([], [], marker, color=color, label=label)
+        ax.set_title(fam, fontsize=10)
+        ax.set_xlabel("Courant factor")
+        ax.set_xlim(0.1, 0.65)
+    axes[0][0].set_ylabel("v_th [m/s]")
+    axes[0][0].plot([], [], "o", ms=12, mfc="none", mec="0.5", label="frozen setting")
+    fig.legend(*axes[0][0].get_legend_handles_labels(), loc="lower center", ncol=3,
+               fontsize=9, frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return fig

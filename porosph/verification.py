@@ -83,3 +83,17 @@ def spinning_sphere(settings: NumericalSettings, material=None, t_end: float = 0
     return dict(L_z_drift=float(abs(l1[2] - l0[2]) / abs(l0[2])),
                 kinetic_kept=float(dg.energy_budget(it.P)["kinetic"] / e0),
                 steps=int(it.steps))
+
+
+def steady_shear_stress(dt: float, radial_return: bool, strain_rate: float = 1.0,
+                        mu: float = 1.0, y: float = 1.0, t_end: float = 20.0) -> float:
+    """sqrt(3 J2) / Y of a material point loaded in pure shear at a constant strain rate far
+    past yield, the von Mises return (material.von_mises_factor) applied after every step
+    of ``dt`` as the solver commits it.  Plastic flow sits on the yield surface (1); the
+    paper's factor leaves it below by O(mu strain_rate dt / Y), the radial return on it."""
+    from .material import j2_invariant, von_mises_factor
+    s = np.zeros(6)
+    for _ in range(int(round(t_end / dt))):
+        s[3] += 2.0 * mu * strain_rate * dt  # dS_xy/dt = 2 mu eps_xy
+        s *= von_mises_factor(j2_invariant(s), y, radial_return)
+    return float(np.sqrt(3.0 * j2_invariant(s)) / y)

@@ -115,3 +115,16 @@ def test_built_book_shows_its_figures_in_a_browser(tmp_path):
     img = mpimg.imread(res["screenshot"])[..., :3]
     coloured = np.abs(img - img.mean(axis=2, keepdims=True)).max(axis=2) > 0.1
     assert coloured.mean() > 0.002  # coloured figure content rendered on the page
+
+
+def test_timestep_page_matches_the_committed_records():
+    """The time-step chapter's table equals replication.timestep.vth_table() now."""
+    import json
+
+    import nbformat
+    from porosph import book
+    from porosph.replication import timestep as ts
+    nb = nbformat.read(book.BOOK / "chapters" / "timestep.ipynb", as_version=4)
+    shown = book.stamps(nb, "timestep")
+    assert shown, "the time-step page records no stamp"
+    assert shown[-1]["rows"] == json.loads(json.dumps(ts.vth_table()))

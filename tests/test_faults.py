@@ -27,7 +27,8 @@ def _written(root) -> list:
     (["run", "--spacing-mm", "1e-300"], "--spacing-mm"), (["run", "--t-end", "1e9"], "t_end"),
     (["run", "--cfl", "5"], "cfl"), (["run", "--geometry", "ring"], "--geometry"),
     (["run", "--rotate-target", "1e4"], "--rotate-target"),
-    (["bisect", "--lo", "20", "--hi", "5"], "--lo"), (["bisect", "--lo", "10", "--hi", "10"], "--lo"),
+    (["bisect", "--lo", "20", "--hi", "5"], "--lo"),
+    (["bisect", "--lo", "10", "--hi", "10"], "--lo"),
     (["bisect", "--rt", "1000"], "--rt"), (["bisect", "--lo", "50"], "--lo"),
     (["sweep", "--tier", "a4", "--physics-version", "3"], "physics_version"),
     (["sweep", "--scheduler", "bogus"], "scheduler"),
@@ -194,3 +195,22 @@ def test_damaged_checkpoint_state_is_refused(damage, tmp_path):
         io.write_npz_atomic(path, arrays)
     with pytest.raises(io.DamagedFile, match="damaged"):
         load_checkpoint(path, integ)
+
+
+def test_checkpoint_debris_goes_and_the_progress_bar_stops_at_its_end(tmp_path, capsys):
+    """A killed checkpoint write leaves .<name>.npz.<random>.part: gone at the next start;
+    a run that stops at t_end never pushes its bar past the total (TqdmWarning)."""
+    from porosph.physics import frozen_settings
+    from porosph.simulation import run_collision
+    ck = tmp_path / "run.npz"
+    debris = tmp_path / ".run.npz.k3j2.part"
+    debris.write_bytes(b"half a checkpoint")
+    other = tmp_path / ".other.npz.k3j2.part"  # another run's: not ours to remove
+    other.write_bytes(b"x")
+    scene = collision(0.03, 0.015, 0.35, 5.0, 0.005)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        run_collision(scene, frozen_settings(), t_end=0.0012, progress=True,
+                      checkpoint_path=ck)
+    assert not debris.exists() and other.exists()
+    assert "-00:00" not in capsys.readouterr().err

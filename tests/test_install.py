@@ -45,8 +45,9 @@ def installed(wheel, tmp_path_factory) -> Path:
     env = tmp_path_factory.mktemp("venv") / "env"
     venv.create(env, with_pip=True)
     py = env / "bin" / "python"
-    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                          capture_output=True, text=True, check=True).stdout.strip()
+    purelib = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    site = subprocess.run([str(py), "-c", purelib], capture_output=True, text=True,
+                          check=True).stdout.strip()
     ours = [p for p in sys.path if p.endswith("site-packages")]
     Path(site, "zz_host_libraries.pth").write_text("\n".join(ours) + "\n")
     out = subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "-q", str(wheel)],

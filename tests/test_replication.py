@@ -68,7 +68,8 @@ def test_an_unfinished_record_is_not_shown_once_its_run_is_decided(tmp_path):
                              dict(status="unfinished", t_stop=0.1, scenario=asdict(sc)))
     assert set(rp.unfinished_records("x2", 3, unf, res)) == {a, b}
     io.write_json_atomic(rp.record_path(a, "x2", res, 3),
-                         dict(status="ok", growth=True, m1=4.5, m_t=3.8, scenario=asdict(a)))
+                         dict(status="ok", growth=True, m1=4.5, m_t=3.8, m_p=0.6, E_init=1.0,
+                              E_diss=0.5, scenario=asdict(a)))
     assert set(rp.unfinished_records("x2", 3, unf, res)) == {b}
     # a failed run decides nothing: the undecided state stays
     io.write_json_atomic(rp.record_path(b, "x2", res, 3),
@@ -182,7 +183,7 @@ def test_compare_counts_agreement(tmp_path):
     for sc, g in zip(ref, (True, True)):  # hand-made records: ours grows at both speeds
         io.write_json_atomic(rp.record_path(sc, "ci", tmp_path),
                              dict(scenario=sc.__dict__, status="ok", growth=g, m1=3.5,
-                                  m_t=2.9, E_diss=1.0, E_init=1.0, neutral=False,
+                                  m_t=2.9, m_p=0.6, E_diss=1.0, E_init=1.0, neutral=False,
                                   phi_largest=0.4, wall_s=1.0))
     res = rp.compare("ci", root=tmp_path, out_dir=tmp_path / "cmp")
     s = res["summary"]
@@ -227,7 +228,8 @@ def test_budgeted_subset_picks_cheapest_whole_pairs(tmp_path):
             sc = rp.Scenario(*conf, v)
             io.write_json_atomic(rp.record_path(sc, "ci", tmp_path),
                                  dict(scenario=sc.__dict__, status="ok", growth=True,
-                                      wall_s=wall, m1=1.0, m_t=1.0))
+                                      wall_s=wall, m1=1.5, m_t=1.0, m_p=0.5, E_init=1.0,
+                                      E_diss=0.5))
     got = rp.budgeted_subset("ci", 50.0, workers=2, root=tmp_path)
     assert {s.config for s in got} == {cheap} and len(got) == 2
     assert len(rp.budgeted_subset("ci", 1000.0, workers=2, root=tmp_path)) == 4
@@ -242,6 +244,7 @@ def _fake_record(root, sc, growth, e_kin, m1_end, frag_at=None):
     t = [0.01 * k for k in range(1, 41)]
     m1 = [2.0] * 40 if frag_at is None else [2.0] * frag_at + [0.9] * (40 - frag_at)
     rec = dict(status="ok", growth=growth, early_stop=False, m1=m1_end, m_t=1.0, E_init=1.0,
+               m_p=0.5, E_diss=0.5,
                wall_s=100.0, stop_reason="t_end", t_stop=0.4, scenario=asdict(sc),
                history=dict(t=t, m1=m1, m1_tight=list(m1), E_kin_cm=[e_kin] * 40))
     io.write_json_atomic(rp.record_path(sc, "ci", root), rec)
@@ -316,7 +319,8 @@ def test_pareto_table_and_front_from_records(tmp_path):
         sc = rp.Scenario(*c, v)
         io.write_json_atomic(rp.record_path(sc, tier, tmp_path),
                              dict(status="ok", growth=grows, wall_s=wall, updates_per_s=1e6,
-                                  n_particles=100, scenario=asdict(sc), m1=1.0, m_t=1.0))
+                                  n_particles=100, scenario=asdict(sc), m1=1.5 if grows else 0.9,
+                                  m_t=1.0, m_p=0.5, E_init=1.0, E_diss=0.5))
     rows = {r["tier"]: r for r in pa.table([c], ["x4", "x2"], root=tmp_path)}
     assert rows["x4"]["v_th"] == 19.0 and rows["x4"]["abs_error"] == 19.0 - 12.25
     assert rows["x2"]["v_th"] == 11.5 and rows["x2"]["within_published"]  # 0.75 <= 0.25 + 0.5

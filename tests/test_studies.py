@@ -225,7 +225,8 @@ def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
             h["E_bulk"] = [1e-4] * 40
         io.write_json_atomic(rp.record_path(sc, "x4", tmp_path, physics_version=3),
                              dict(status="ok", growth=True, early_stop=True, m1=2.0, m_t=1.0,
-                                  E_init=1.0, wall_s=100.0, stop_reason="t_end", t_stop=0.4,
+                                  E_init=1.0, m_p=0.5, E_diss=0.5, wall_s=100.0,
+                                  stop_reason="t_end", t_stop=0.4,
                                   scenario=asdict(sc), history=h))
     rules = (DecisionRule(), DecisionRule(energy="internal"))
     every = studies.looser_rule_replay(tiers=("x4",), versions=(3,), rules=rules,

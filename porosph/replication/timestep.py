@@ -43,6 +43,23 @@ FAMILIES = {f.name: f for f in (
 )}
 
 
+#: (family, rule, cfl) of the study, in the order they run: the reference case at 10.4 mm
+#: under both rules, then the radial return at 0.3 and 0.2 for the other families, then
+#: the paper's rule elsewhere and the radial return at 0.4
+STUDY = (
+    ("reference 10.4 mm", "radial", 0.4), ("reference 10.4 mm", "radial", 0.2),
+    ("reference 10.4 mm", "paper", 0.2), ("reference 10.4 mm", "paper", 0.15),
+    ("reference 10.4 mm", "radial", 0.3),
+    ("10cm-6cm-25% 10.4 mm", "radial", 0.3), ("10cm-6cm-15% 10.4 mm", "radial", 0.3),
+    ("10cm-6cm-25% 10.4 mm", "radial", 0.2), ("10cm-6cm-15% 10.4 mm", "radial", 0.2),
+    ("reference 7.8 mm", "radial", 0.3), ("reference 7.8 mm", "radial", 0.2),
+    ("reference 10.4 mm", "paper", 0.4),
+    ("10cm-6cm-25% 10.4 mm", "paper", 0.2), ("10cm-6cm-15% 10.4 mm", "paper", 0.2),
+    ("10cm-6cm-25% 10.4 mm", "radial", 0.4), ("10cm-6cm-15% 10.4 mm", "radial", 0.4),
+    ("reference 7.8 mm", "radial", 0.4), ("reference 7.8 mm", "paper", 0.2),
+)
+
+
 def check_rule(rule: str) -> str:
     if rule not in RULES:
         raise ValueError(f"rule={rule!r} is unknown; valid: {sorted(RULES)}")
@@ -110,3 +127,57 @@ def vth_table(families=None, rules=tuple(RULES), cfls=CFLS,
                                  steps_mean=sum(r["steps"] for _, r in runs) / len(runs),
                                  frozen=is_frozen_point(rule, cfl, version)))
     return rows
+
+
+def _study_job(job):
+    family, rule, cfl = job
+    return job, bisect_family(family, rule, cfl)
+
+
+def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
+    """Every (family, rule, cfl) bisection of ``jobs`` on a process pool of ``workers``
+    (one numba thread each); finished runs are reused, so a killed study resumes.
+    Returns (job, bisection result) pairs in the order they finish."""
+    import multiprocessing as mp
+    from tqdm import tqdm
+    for family, rule, cfl in jobs:  # all refused before the first run
+        if family not in FAMILIES:
+            raise ValueError(f"family={family!r} is unknown; valid: {sorted(FAMILIES)}")
+        check_rule(rule)
+        frozen_settings(None, cfl=cfl)
+    out = []
+    with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool, \
+            tqdm(total=len(jobs), desc="time-step study", unit="bisection",
+                 disable=not progress) as bar:
+        for job, res in pool.imap_unordered(_study_job, list(jobs)):
+            out.append((job, res))
+            bar.update()
+    return out
+
+
+RULE_LABELS = {"paper": "the paper's rule", "radial": "the radial return"}
+
+
+def findings(rows) -> list[str]:
+    """One sentence per (family, rule) with two or more bracketed thresholds: the range of
+    v_th over the Courant factors measured; then every point whose runs are not monotonic
+    in speed (a growth run faster than a fragmentation run)."""
+    out = []
+    for fam in dict.fromkeys(r["family"] for r in rows):
+        for rule in RULES:
+            got = sorted((r for r in rows if r["family"] == fam and r["rule"] == rule
+                          and r["bracket"] == "bracket"), key=lambda r: r["cfl"])
+            if len(got) < 2:
+                continue
+            vs = [r["v_th"] for r in got]
+            cfls = ", ".join(f"{r['cfl']:g}" for r in got)
+            out.append(f"{fam}, {RULE_LABELS[rule]}: v_th from {min(vs):.2f} to {max(vs):.2f} "
+                       f"m/s over Courant factors {cfls} "
+                       f"(spread {max(vs) - min(vs):.2f} m/s; bisection half-widths up to "
+                       f"{max(r['err'] for r in got):.2f} m/s)")
+    for r in rows:
+        if r["bracket"] == "inverted":
+            out.append(f"{r['family']}, {RULE_LABELS[r['rule']]}, Courant factor "
+                       f"{r['cfl']:g}: not monotonic in speed (grows at {r['v_grow']:g}, "
+                       f"fragments at {r['v_frag']:g} m/s)")
+    return out

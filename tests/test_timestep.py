@@ -1,0 +1,61 @@
+"""Time-step convergence: the yield return under the paper's rule f = min(1, Y^2/(3 J2))
+weakens the material by O(dt); its dt -> 0 limit, the radial return, does not.  Checked on
+a stress path (exact) and on a collision decided in seconds next to its threshold."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from porosph import replication as rp
+from porosph.physics import FROZEN, frozen_material, frozen_settings
+from porosph.verification import steady_shear_stress
+
+
+def test_paper_return_sits_below_the_yield_surface_by_order_dt():
+    """Steady plastic flow: the paper's factor leaves sqrt(3 J2) below Y by a deficit that
+    halves with dt (first order); the radial return sits on the surface at every dt."""
+    deficits = [1.0 - steady_shear_stress(dt, radial_return=False) for dt in (0.04, 0.02, 0.01)]
+    print("paper rule, 1 - sqrt(3 J2)/Y at dt 0.04, 0.02, 0.01:", deficits)
+    assert all(d > 0 for d in deficits)
+    for coarse, fine in zip(deficits, deficits[1:]):
+        assert coarse / fine == pytest.approx(2.0, rel=0.05)
+    for dt in (0.04, 0.02, 0.01):
+        assert steady_shear_stress(dt, radial_return=True) == pytest.approx(1.0, abs=1e-12)
+
+
+#: a collision decided in seconds next to its threshold at 10.4 mm, where the paper's rule
+#: changes the outcome with the Courant factor (measured: it fragments at cfl 0.3 and 0.2
+#: and grows at 0.15)
+SCENE = rp.Scenario(0.35, 0.05, 0.03, 22.0)
+
+
+def _outcome(tmp_path, cfl, radial, t_end=1.0):
+    """(status, m1/m_t, steps, wall) of SCENE at 10.4 mm, stopped at ``t_end``."""
+    root = tmp_path / f"{'radial' if radial else 'paper'}-{cfl:g}"
+    rec = rp.run_scenario(SCENE, "x4", root=root, threads=2, settings=dict(cfl=cfl),
+                          material=dict(radial_return=radial), physics_version=max(FROZEN),
+                          t_end=t_end)
+    assert rec["status"] in ("ok", "t_end"), rec.get("error")
+    return rec["status"], rec["m1"] / rec["m_t"], rec["steps"], rec["wall_s"]
+
+
+@pytest.mark.slow
+def test_frozen_time_step_is_converged_next_to_a_threshold(tmp_path):
+    """The newest frozen version's outcome and m1/m_t agree at its Courant factor, 0.2 and
+    0.15, on a scene where the paper's rule does not (so the scene keeps its teeth: at
+    cfl 0.3 it has fragmented by 0.06 s, at 0.15 the merged body is intact at 0.15 s)."""
+    newest = max(FROZEN)
+    frozen = frozen_settings(newest).cfl
+    radial = frozen_material(newest).radial_return
+    rows = {cfl: _outcome(tmp_path, cfl, radial) for cfl in sorted({frozen, 0.2, 0.15})}
+    paper = {0.3: _outcome(tmp_path, 0.3, False), 0.15: _outcome(tmp_path, 0.15, False, 0.15)}
+    for name, got in ((f"v{newest}", rows), ("paper rule", paper)):
+        for cfl, (status, m, steps, wall) in got.items():
+            print(f"{SCENE.name} at 10.4 mm, {name}, cfl {cfl:g}: {status}, m1/m_t {m:.3f}, "
+                  f"{steps} steps, {wall:.1f} s")
+    assert paper[0.3][1] < 1.0 < paper[0.15][1], "the scene no longer tells the rules apart"
+    assert {status for status, *_ in rows.values()} == {"ok"}
+    ref = rows[min(rows)][1]
+    for cfl, (_, m, _, _) in rows.items():
+        assert m == pytest.approx(ref, rel=0.01), cfl
+        assert m > 1.0  # growth at every step size
