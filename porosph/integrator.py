@@ -216,6 +216,9 @@ class Integrator:
                  settings: NumericalSettings | None = None, rho_s: float = RHO_S,
                  pairs: str = "half", material: MaterialVariant | None = None):
         from . import checks
+        if not isinstance(particles, Particles):
+            raise TypeError(f"particles is a {type(particles).__name__}, not a "
+                            "particles.Particles")
         checks.positive("spacing", spacing, "lattice spacing, metres")
         checks.positive("rho_s", rho_s, "matrix density, kg/m^3")
         self.P = particles

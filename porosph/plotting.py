@@ -306,8 +306,9 @@ def settling_figure(runs, rule_fraction: float | None = None, ax=None):
 
 def timestep_figure(rows, families=None):
     """v_th against the Courant factor, one panel per family (replication.timestep rows):
-    the paper's von Mises rule (black squares) and the radial return (red circles); the
-    frozen setting of the version in use is ringed.  Returns the matplotlib Figure."""
+    the paper's von Mises rule (black squares) and the radial return (red circles); a
+    point that is a physics version's frozen setting is ringed and named.  Returns the
+    matplotlib Figure."""
     import matplotlib.pyplot as plt
     fams = list(dict.fromkeys(families or [r["family"] for r in rows]))
     fig, axes = plt.subplots(1, len(fams), figsize=(3.4 * len(fams), 3.6), squeeze=False)
@@ -318,10 +319,19 @@ def timestep_figure(rows, families=None):
             got = sorted((r for r in rows if r["family"] == fam and r["rule"] == rule),
                          key=lambda r: r["cfl"])
             for r in got:
+                if r["bracket"] == "inverted":  # fragments below a speed that grows
+                    ax.plot([r["cfl"]] * 2, [r["v_frag"], r["v_grow"]], ":", color=color,
+                            lw=2.5)
+                    ax.plot([r["cfl"]], [0.5 * (r["v_frag"] + r["v_grow"])], marker,
+                            color=color, mfc="white")
+                    continue
                 _bracket(ax, r["cfl"], r["v_grow"], r["v_frag"], color, marker, True, None)
-                if r.get("frozen"):
-                    ax.plot([r["cfl"]], [r["v_th"] or r["v_grow"] or r["v_frag"]], "o",
-                            ms=14, mfc="none", mec="0.5")
+                if r.get("frozen_as"):
+                    y = r["v_th"] or r["v_grow"] or r["v_frag"]
+                    ax.plot([r["cfl"]], [y], "o", ms=14, mfc="none", mec="0.5")
+                    ax.annotate("/".join(f"v{v}" for v in r["frozen_as"]), (r["cfl"], y),
+                                xytext=(9, -3), textcoords="offset points", fontsize=8,
+                                color="0.4")
             done = [r for r in got if r["v_th"] is not None]
             ax.plot([r["cfl"] for r in done], [r["v_th"] for r in done], "-", color=color,
                     lw=0.8, alpha=0.6)
@@ -330,7 +340,11 @@ def timestep_figure(rows, families=None):
         ax.set_xlabel("Courant factor")
         ax.set_xlim(0.1, 0.65)
     axes[0][0].set_ylabel("v_th [m/s]")
-    axes[0][0].plot([], [], "o", ms=12, mfc="none", mec="0.5", label="frozen setting")
+    axes[0][0].plot([], [], "o", ms=12, mfc="none", mec="0.5",
+                    label="a physics version's setting")
+    if any(r["bracket"] == "inverted" for r in rows):
+        axes[0][0].plot([], [], ":", color="0.3", lw=2.5,
+                        label="not monotonic: fragments below a speed that grows")
     fig.legend(*axes[0][0].get_legend_handles_labels(), loc="lower center", ncol=3,
                fontsize=9, frameon=False)
     fig.tight_layout(rect=(0, 0.1, 1, 1))

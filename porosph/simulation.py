@@ -429,6 +429,10 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
     settings = settings or NumericalSettings()
+    from .scenes import CollisionScene
+    if not isinstance(scene, CollisionScene):
+        raise TypeError(f"scene is a {type(scene).__name__}, not a scenes.CollisionScene "
+                        "(build one with porosph.scenes.collision)")
     check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, max_wall_s,
                       link_factor, checkpoint_path, checkpoint_every_s)
     ckpt = Path(checkpoint_path) if checkpoint_path else None

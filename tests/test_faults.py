@@ -214,3 +214,20 @@ def test_checkpoint_debris_goes_and_the_progress_bar_stops_at_its_end(tmp_path, 
                       checkpoint_path=ck)
     assert not debris.exists() and other.exists()
     assert "-00:00" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("call", [
+    lambda root: rp.run_scenario("x", "x4", root=root),
+    lambda root: rp.run_scenario(rp.Scenario(0.35, 0.10, 0.06, 12.5), "x4", root=root,
+                                 threads="2"),
+    lambda root: rp.run_scenario(rp.Scenario(0.35, 0.10, 0.06, 12.5), "x4", root=5),
+    lambda root: rp.sweep(["x"], "x4", root=root),
+    lambda root: rp.Scenario(0.35, 0.10, 0.06, None),
+    lambda root: __import__("porosph.simulation").simulation.run_collision("x"),
+    lambda root: __import__("porosph.integrator").integrator.Integrator("x", 0.01),
+], ids=["scenario str", "threads str", "root int", "sweep of str", "v None",
+        "run_collision str", "Integrator str"])
+def test_wrong_types_are_named_not_attribute_errors(call, tmp_path):
+    with pytest.raises((TypeError, ValueError)):
+        call(tmp_path)
+    assert _written(tmp_path) == []

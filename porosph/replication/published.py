@@ -30,6 +30,8 @@ class Scenario:
 
     def __post_init__(self):
         from ..scenes import validate_bodies, validate_lattice
+        if self.v is None:
+            raise ValueError("v=None: a scenario needs its collision speed (m/s)")
         validate_bodies(self.R_t, self.R_p, self.phi, self.v)
         validate_lattice(self.lattice, self.anchor, self.rotate_target,
                          self.rotate_projectile, self.jitter)

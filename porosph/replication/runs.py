@@ -37,6 +37,9 @@ def _check_scene(sc: Scenario, tier: str) -> None:
     too small for the tier's spacing, an invalid parameter): called before anything is
     written, so bad input never becomes a failed record."""
     from ..scenes import validate_collision
+    if not isinstance(sc, Scenario):
+        raise TypeError(f"scenario {sc!r} is a {type(sc).__name__}, not a "
+                        "replication.Scenario")
     try:
         validate_collision(sc.R_t, sc.R_p, sc.phi, sc.v, tier_spacing(tier))
         if tier_geometry(tier) == "quarter" and tier_scenario(sc, tier).anchor != "centred":
@@ -92,7 +95,9 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     check_version_runs(version, tier)
     # every argument checked here, before the try below turns errors into failed records
     ns, mat = _check_run_arguments(version, settings, material, t_end, max_wall_s, root)
-    if threads:
+    if threads is not None:
+        import numba
+        checks.whole("threads", threads, 1, numba.config.NUMBA_NUM_THREADS)
         set_threads(threads)
     path = record_path(sc, tier, root, version)
     try:
@@ -107,6 +112,8 @@ def _check_run_arguments(version, settings, material, t_end, max_wall_s, root):
     """The frozen setting and material of ``version`` with the study overrides, and the run
     options, checked (ValueError or TypeError naming the parameter)."""
     from ..simulation import check_run_options
+    if root is not None and not isinstance(root, (str, os.PathLike)):
+        raise TypeError(f"root={root!r} must be a path (str or pathlib.Path) or None")
     for name, d in (("settings", settings), ("material", material)):
         if d is not None and not isinstance(d, dict):
             raise TypeError(f"{name}={d!r} must be a dict of field overrides or None")

@@ -6,20 +6,24 @@ A step that overshoots the yield surface by a fraction d comes back below it by 
 under the paper's rule, an O(dt) weakening; the radial return lands on the surface.  So
 v_th(cfl) under the paper's rule should approach the radial-return value as cfl -> 0.
 
-Records: ``data/study/timestep/<rule>-cfl<c>/<tier>/p<version>/``, one per run, written by
-:func:`bisect_family` through the ordinary bisection; the frozen setting's own point (the
-paper's rule at the version's cfl) is read from the tier records.
+Records: ``data/study/timestep/<rule>-cfl<c>/<tier>/p3/``, one per run, written by
+:func:`bisect_family` through the ordinary bisection on top of physics v3; a point that is
+a frozen version's setting (v3: the paper's rule at 0.3; v4: the radial return at 0.3) runs
+into, and reads, that version's tier records too.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..physics import PHYSICS_VERSION, frozen_settings
+from ..physics import frozen_settings
 from .published import Bracket, Scenario, bracket_of
 from .records import load_records, study_root
 
-#: the material rules compared (MaterialVariant fields)
-RULES = {"paper": {}, "radial": {"radial_return": True}}
+#: the version whose setting the study varies (its rule and Courant factor)
+BASE_VERSION = 3
+
+#: the material rules compared (MaterialVariant fields, on top of the base version's)
+RULES = {"paper": {"radial_return": False}, "radial": {"radial_return": True}}
 
 #: the Courant factors measured
 CFLS = (0.15, 0.2, 0.3, 0.4, 0.6)
@@ -70,53 +74,62 @@ def study_name(rule: str, cfl: float) -> str:
     return f"timestep/{check_rule(rule)}-cfl{cfl:g}"
 
 
-def is_frozen_point(rule: str, cfl: float, version: int = PHYSICS_VERSION) -> bool:
-    """Whether (rule, cfl) is the frozen setting of ``version`` (its records are the tier's)."""
-    from ..physics import frozen_material
-    return (cfl == frozen_settings(version).cfl
-            and frozen_material(version).radial_return == bool(RULES[rule]))
+def versions_at(rule: str, cfl: float) -> list[int]:
+    """The physics versions whose frozen setting is the study's base version with this
+    (rule, cfl) (v3 at the paper's rule and 0.3; v4 at the radial return and 0.3)."""
+    from ..physics import FROZEN, frozen_material
+    want = (frozen_settings(BASE_VERSION, cfl=cfl),
+            frozen_material(BASE_VERSION, **RULES[check_rule(rule)]))
+    return [v for v in sorted(FROZEN) if (frozen_settings(v), frozen_material(v)) == want]
 
 
-def family_root(rule: str, cfl: float, version: int = PHYSICS_VERSION):
-    """The records root of a (rule, cfl) point: the tier records for the frozen point."""
-    return None if is_frozen_point(rule, cfl, version) else study_root(study_name(rule, cfl))
+def family_root(rule: str, cfl: float):
+    """Where a (rule, cfl) point's runs go, and as which version: the tier records of the
+    newest version frozen at that setting, else the study's own root (base version)."""
+    frozen = versions_at(rule, cfl)
+    if frozen:
+        return None, frozen[-1]
+    return study_root(study_name(rule, cfl)), BASE_VERSION
 
 
 def bisect_family(family: str, rule: str, cfl: float, tol: float = 0.25,
-                  threads: int = 1, max_runs: int = 10,
-                  version: int = PHYSICS_VERSION) -> dict:
+                  threads: int = 1, max_runs: int = 10) -> dict:
     """v_th of a family at one (rule, cfl) to +-tol, seeded at the v3 threshold +- tol and
     widened by steps of 2 tol, 4 tol, ... (runs already recorded are reused)."""
     fam = FAMILIES[family]
-    check_rule(rule)
     from .runs import bisect_threshold
+    root, version = family_root(rule, cfl)
     v0 = fam.v3_threshold
-    return bisect_threshold(fam.config, fam.tier, tol=tol, root=family_root(rule, cfl, version),
+    return bisect_threshold(fam.config, fam.tier, tol=tol, root=root,
                             bracket=Bracket(round(v0 - tol, 4), round(v0 + tol, 4)),
                             max_runs=max_runs, threads=threads,
-                            settings=dict(cfl=cfl), material=RULES[rule], step=2 * tol,
+                            settings=None if root is None else dict(cfl=cfl),
+                            material=None if root is None else RULES[rule], step=2 * tol,
                             physics_version=version)
 
 
-def family_runs(family: str, rule: str, cfl: float, version: int = PHYSICS_VERSION) -> list:
-    """The finished records of a family at one (rule, cfl): (v, record) sorted by v."""
+def family_runs(family: str, rule: str, cfl: float) -> list:
+    """The finished records of a family at one (rule, cfl), (v, record) sorted by v: the
+    study's own and those of every version frozen at that setting (the same numerics)."""
     fam = FAMILIES[family]
-    recs = load_records(fam.tier, family_root(rule, cfl, version), version)
-    out = [(sc.v, r) for sc, r in recs.items()
-           if sc.config == fam.config and r.get("status") == "ok"
-           and sc == Scenario(*fam.config, sc.v)]
-    return sorted(out, key=lambda x: x[0])
+    sources = [(study_root(study_name(rule, cfl)), BASE_VERSION)]
+    sources += [(None, v) for v in versions_at(rule, cfl)]
+    got = {}
+    for root, version in sources:
+        for sc, r in load_records(fam.tier, root, version).items():
+            if (sc == Scenario(*fam.config, sc.v) and r.get("status") == "ok"):
+                got[sc.v] = r
+    return sorted(got.items(), key=lambda x: x[0])
 
 
-def vth_table(families=None, rules=tuple(RULES), cfls=CFLS,
-              version: int = PHYSICS_VERSION) -> list[dict]:
+def vth_table(families=None, rules=tuple(RULES), cfls=CFLS) -> list[dict]:
     """One row per (family, rule, cfl) with records: the bracket from the records, its
     v_th and half-width, the runs and their wall time, and the mean steps per run."""
     rows = []
     for fam in families or FAMILIES:
         for rule in rules:
             for cfl in cfls:
-                runs = family_runs(fam, rule, cfl, version)
+                runs = family_runs(fam, rule, cfl)
                 if not runs:
                     continue
                 b = bracket_of([(v, bool(r["growth"])) for v, r in runs])
@@ -125,7 +138,7 @@ def vth_table(families=None, rules=tuple(RULES), cfls=CFLS,
                                  runs=len(runs),
                                  wall_min=sum(r["wall_s"] for _, r in runs) / 60,
                                  steps_mean=sum(r["steps"] for _, r in runs) / len(runs),
-                                 frozen=is_frozen_point(rule, cfl, version)))
+                                 frozen_as=versions_at(rule, cfl)))
     return rows
 
 
