@@ -231,3 +231,14 @@ def test_wrong_types_are_named_not_attribute_errors(call, tmp_path):
     with pytest.raises((TypeError, ValueError)):
         call(tmp_path)
     assert _written(tmp_path) == []
+
+
+def test_fast_mode_run_defaults_to_its_own_physics_version(capsys):
+    """`porosph run --geometry axisym` runs the newest version the fast mode has (v2), as
+    the README says, instead of failing on the 3-D default."""
+    from porosph.physics import default_version
+    assert main(["run", "--geometry", "axisym", "--quiet", "--spacing-mm", "12",
+                 "--t-end", "0.002"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert default_version("axisym") == 2
+    assert rec["settings"]["gradient_correction"] is False
