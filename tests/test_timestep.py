@@ -59,3 +59,31 @@ def test_frozen_time_step_is_converged_next_to_a_threshold(tmp_path):
     for cfl, (_, m, _, _) in rows.items():
         assert m == pytest.approx(ref, rel=0.01), cfl
         assert m > 1.0  # growth at every step size
+
+
+def test_study_table_and_findings_from_records(tmp_path, monkeypatch):
+    """vth_table brackets each (family, rule, cfl) from its records (study root plus the
+    tier records of the version frozen there), and findings flags a non-monotonic point."""
+    from porosph import io
+    from porosph.replication import timestep as ts
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    fam = ts.FAMILIES["reference 10.4 mm"]
+
+    def put(root, version, v, grows):
+        sc = rp.Scenario(*fam.config, v)
+        m1 = 3.5 if grows else 2.0
+        io.write_json_atomic(rp.record_path(sc, fam.tier, root, version),
+                             dict(scenario=sc.__dict__, status="ok", growth=grows, m1=m1,
+                                  m_t=2.9, m_p=0.6, E_init=1.0, E_diss=0.9, wall_s=60.0,
+                                  steps=100))
+    study = ts.study_root(ts.study_name("radial", 0.3))
+    put(study, 3, 21.0, True)
+    put(None, 4, 22.0, False)  # v4 is the radial return at 0.3: its tier records count
+    put(ts.study_root(ts.study_name("paper", 0.2)), 3, 19.9, True)
+    put(ts.study_root(ts.study_name("paper", 0.2)), 3, 19.8, False)
+    assert ts.versions_at("radial", 0.3) == [4] and ts.versions_at("paper", 0.3) == [3]
+    rows = {(r["rule"], r["cfl"]): r for r in ts.vth_table(["reference 10.4 mm"])}
+    assert (rows["radial", 0.3]["v_grow"], rows["radial", 0.3]["v_frag"]) == (21.0, 22.0)
+    assert rows["radial", 0.3]["frozen_as"] == [4] and rows["radial", 0.3]["runs"] == 2
+    assert rows["paper", 0.2]["bracket"] == "inverted"
+    assert any("not monotonic" in line for line in ts.findings(list(rows.values())))

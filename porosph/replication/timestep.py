@@ -188,6 +188,18 @@ def findings(rows) -> list[str]:
                        f"m/s over Courant factors {cfls} "
                        f"(spread {max(vs) - min(vs):.2f} m/s; bisection half-widths up to "
                        f"{max(r['err'] for r in got):.2f} m/s)")
+    pairs = []  # the radial return at the v4 step against a smaller one
+    for fam in dict.fromkeys(r["family"] for r in rows):
+        at = {r["cfl"]: r for r in rows if r["family"] == fam and r["rule"] == "radial"
+              and r["bracket"] == "bracket"}
+        if 0.3 in at and 0.2 in at:
+            pairs.append((fam, at[0.3], at[0.2]))
+    if pairs:
+        same = [f for f, a, b in pairs
+                if (a["v_grow"], a["v_frag"]) == (b["v_grow"], b["v_frag"])]
+        out.append(f"The radial return at Courant factors 0.3 and 0.2: the same bracket in "
+                   f"{len(same)} of {len(pairs)} configurations measured at both"
+                   + (f" ({', '.join(same)})" if same else "") + ".")
     for r in rows:
         if r["bracket"] == "inverted":
             out.append(f"{r['family']}, {RULE_LABELS[r['rule']]}, Courant factor "
