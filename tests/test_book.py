@@ -128,3 +128,4 @@ def test_timestep_page_matches_the_committed_records():
     shown = book.stamps(nb, "timestep")
     assert shown, "the time-step page records no stamp"
     assert shown[-1]["rows"] == json.loads(json.dumps(ts.vth_table()))
+    assert shown[-1]["ladder"] == json.loads(json.dumps(ts.reference_ladder()))

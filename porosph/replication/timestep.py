@@ -206,3 +206,32 @@ def findings(rows) -> list[str]:
                        f"{r['cfl']:g}: not monotonic in speed (grows at {r['v_grow']:g}, "
                        f"fragments at {r['v_frag']:g} m/s)")
     return out
+
+
+#: the reference configuration (phi, R_t, R_p) of the ladder
+REFERENCE = (0.35, 0.10, 0.06)
+
+
+def reference_ladder(tiers=("x4", "x3", "x2", "q2", "q1.5", "x1.5", "q1", "x1"),
+                     versions=(3, 4)) -> list[dict]:
+    """The reference case's bracket per tier and physics version from the tier records
+    (3-D tiers on the paper's corner lattice, quarter tiers on the axis-centred one),
+    beside the paper's 12.25 +- 0.25 m/s at 2.6 mm; tiers without runs are left out."""
+    from .published import published_brackets
+    from .records import lattice_bracket, lattice_records
+    from .tiers import PAPER_SPACING_MM, TIERS, tier_geometry, tier_scenario
+    paper = published_brackets()[REFERENCE]
+    rows = []
+    for t in tiers:
+        anchor = tier_scenario(Scenario(*REFERENCE, 1.0), t).anchor
+        for v in versions:
+            recs = load_records(t, None, v)
+            n = len(lattice_records(recs, REFERENCE, anchor=anchor))
+            if not n:
+                continue
+            b = lattice_bracket(recs, REFERENCE, anchor=anchor)
+            rows.append(dict(tier=t, spacing_mm=TIERS[t] * PAPER_SPACING_MM,
+                             geometry=tier_geometry(t), physics_version=v, v_grow=b.v_grow,
+                             v_frag=b.v_frag, v_th=b.v_th, err=b.err, ours=b.describe(),
+                             runs=n, paper=paper.describe()))
+    return rows
