@@ -16,8 +16,9 @@ alter an outcome is a new version (records of the old one are kept beside it).
 * **v4** -- v3 with the von Mises return put on the yield surface, S -> sqrt(f) S
   (the radial return, the dt -> 0 limit of the paper's S -> f S, which leaves plastic flow
   below the surface by O(dt)), at the same Courant factor 0.3: chosen from the time-step
-  study (replication.timestep; tests/test_timestep.py), where the paper's rule moves
-  thresholds with the step and the radial return does not beyond the bisection width.
+  study (replication.timestep; tests/test_timestep.py), where at 10.4 mm the paper's rule
+  moves thresholds with the step and the radial return does not beyond the bisection width
+  (at 7.8 mm the reference case still moved between 0.3 and 0.2: see the time-step chapter).
 
 ``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
 axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):

@@ -190,8 +190,7 @@ def findings(rows) -> list[str]:
                        f"{max(r['err'] for r in got):.2f} m/s)")
     pairs = []  # the radial return at the v4 step against a smaller one
     for fam in dict.fromkeys(r["family"] for r in rows):
-        at = {r["cfl"]: r for r in rows if r["family"] == fam and r["rule"] == "radial"
-              and r["bracket"] == "bracket"}
+        at = {r["cfl"]: r for r in rows if r["family"] == fam and r["rule"] == "radial"}
         if 0.3 in at and 0.2 in at:
             pairs.append((fam, at[0.3], at[0.2]))
     if pairs:
@@ -200,6 +199,12 @@ def findings(rows) -> list[str]:
         out.append(f"The radial return at Courant factors 0.3 and 0.2: the same bracket in "
                    f"{len(same)} of {len(pairs)} configurations measured at both"
                    + (f" ({', '.join(same)})" if same else "") + ".")
+        for fam, a, b in pairs:
+            if fam not in same:
+                at3 = Bracket(a["v_grow"], a["v_frag"]).describe()
+                at2 = Bracket(b["v_grow"], b["v_frag"]).describe()
+                out.append(f"{fam}, the radial return: {at3} m/s at 0.3 against {at2} m/s "
+                           "at 0.2.")
     for r in rows:
         if r["bracket"] == "inverted":
             out.append(f"{r['family']}, {RULE_LABELS[r['rule']]}, Courant factor "
