@@ -157,7 +157,7 @@ def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
         if family not in FAMILIES:
             raise ValueError(f"family={family!r} is unknown; valid: {sorted(FAMILIES)}")
         check_rule(rule)
-        frozen_settings(None, cfl=cfl)
+        frozen_settings(BASE_VERSION, cfl=cfl)
     out = []
     with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool, \
             tqdm(total=len(jobs), desc="time-step study", unit="bisection",
