@@ -55,9 +55,8 @@ import math
 import numba as nb
 import numpy as np
 
-from . import equations
+from . import equations, physics
 from .columns import INVRHO, MASS, TAU0
-from .integrator import NumericalSettings
 from .kernels import CUBIC_SPLINE, kernel_id
 from .material import deviatoric_rate_components
 from .symmetry import POS_SIGN, S_SIGN, GhostIntegrator, pack_images
@@ -173,8 +172,12 @@ class AxisymIntegrator(GhostIntegrator):
     mirror_axes = (0,)
     rings = True
 
-    def __init__(self, particles, spacing, settings=None, compatible=True, **kw):
-        settings = settings or NumericalSettings()
+    geometry = "axisym"
+
+    def __init__(self, particles, spacing, settings=None, compatible=True, material=None,
+                 physics_version=None, **kw):
+        settings, material, _ = physics.resolve(settings, material, physics_version,
+                                                self.geometry)
         if settings.gradient_correction:
             raise ValueError("gradient_correction=True is not available in the axisymmetric "
                              "solver (its Petschek-Libersky strain rate has no corrected "
@@ -184,7 +187,8 @@ class AxisymIntegrator(GhostIntegrator):
         self._r_floor = 1e-2 * settings.h_factor * float(spacing)
         self._inv_h4 = planar_norm_factor(settings.h_factor * float(spacing),
                                           kernel_id(settings.kernel))
-        super().__init__(particles, spacing, settings, **kw)
+        super().__init__(particles, spacing, settings, material=material,
+                         physics_version=physics_version, **kw)
 
     def _on_rebuild(self, m):
         self._Dc = np.zeros((m, equations.PACK_WIDTH))

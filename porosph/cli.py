@@ -268,7 +268,10 @@ def _add_pipeline(sub):
     bl.set_defaults(func=cmd_baseline)
     ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
     ck.add_argument("--baseline", type=_directory, default=None,
-                    help="one baseline (default: every data/baselines/*.json)")
+                    help="one baseline (default: those of the default and of the newest "
+                         "physics version in data/baselines/)")
+    ck.add_argument("--all", action="store_true", dest="every",
+                    help="every baseline in data/baselines/ (older versions too)")
     ck.add_argument("--workers", type=int, default=2, help="runs at once (default 2)")
     ck.set_defaults(func=cmd_check)
     bk = sub.add_parser("book", help="execute every notebook with papermill and build the book")
@@ -325,11 +328,15 @@ def cmd_check(args) -> int:
     from . import checks
     from . import replication as rp
     checks.whole("--workers", args.workers, 1, 256)
-    bases = [args.baseline] if args.baseline else sorted(rp.baselines_root().glob("*.json"))
+    if args.baseline:
+        bases = [args.baseline]
+        rp.read_baseline(args.baseline)  # missing, damaged or empty: refused before any run
+    else:
+        bases = rp.ci.checked_baselines(sorted(rp.baselines_root().glob("*.json")), args.every)
     if not bases:
-        raise ValueError(f"no baseline in {rp.baselines_root()}: measure one (porosph baseline)")
-    for base in bases:  # a missing, damaged or empty baseline: refused before any run
-        rp.read_baseline(base)
+        raise ValueError(f"no baseline in {rp.baselines_root()}"
+                         + ("" if args.every else " for the default or the newest physics version")
+                         + ": measure one (porosph baseline)")
     results = []
     for base in bases:
         with tempfile.TemporaryDirectory(prefix="porosph-ci-") as tmp:

@@ -13,13 +13,12 @@ artificial-viscosity term), and dt <= 0.25 sqrt(h / max|a|).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from numbers import Real
+from dataclasses import fields
 
 import numba as nb
 import numpy as np
 
-from . import artificial_stress, correction, equations
+from . import artificial_stress, correction, equations, physics
 from . import diagnostics as dg
 from .kernels import SUPPORT, kernel_id
 from .kernels import w as w_kernel
@@ -28,55 +27,7 @@ from .material import (RHO_S, MaterialVariant, compressive_strength_slope_from,
                        von_mises_factor)
 from .neighbours import VerletList
 from .particles import Particles
-
-
-AV_SOUND = ("longitudinal", "bulk")
-
-
-@dataclass(frozen=True)
-class NumericalSettings:
-    """Numerical choices (not physics).  One frozen setting serves every run.
-
-    h_factor: smoothing length over lattice spacing; kernel: 'cubic' | 'wendland';
-    alpha, beta: Monaghan artificial viscosity; cfl: Courant factor on the signal speed;
-    skin: Verlet-list skin as a fraction of the kernel support; artificial_stress: epsilon of
-    Monaghan's (2000) artificial stress against the tensile instability (0 = off, the frozen
-    setting; 3-D solver only; a study option, see the performance chapter); approach_cfl:
-    C of dt <= C h / v_approach, v_approach the largest relative speed of any two
-    particles (bounded by the spread of the velocities), so that no pair closes more than
-    C h in a step -- before contact the signal speed knows nothing of the approaching body
-    (0 = off); gradient_correction: the kernel-gradient (tensorial) correction, see
-    correction.correction_half; av_sound: the sound speed in the artificial viscosity,
-    'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
-    (the group code's for the Sirono EOS)."""
-
-    h_factor: float = 1.2
-    kernel: str = "cubic"
-    alpha: float = 1.0
-    beta: float = 2.0
-    cfl: float = 0.3
-    skin: float = 0.1
-    artificial_stress: float = 0.0
-    approach_cfl: float = 0.0
-    gradient_correction: bool = False
-    av_sound: str = "longitudinal"
-
-    def __post_init__(self):
-        kernel_id(self.kernel)
-        if not isinstance(self.gradient_correction, bool):
-            raise ValueError(f"gradient_correction={self.gradient_correction!r} must be "
-                             "True or False")
-        if self.av_sound not in AV_SOUND:
-            raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
-        for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
-                             ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
-                             ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0)):
-            val = getattr(self, name)
-            if isinstance(val, bool) or not isinstance(val, Real):
-                raise TypeError(f"{name}={val!r} must be a number in [{lo}, {hi}]")
-            if not (lo <= val <= hi):
-                raise ValueError(f"{name}={val!r} is outside its valid range [{lo}, {hi}]")
-            object.__setattr__(self, name, float(val))
+from .settings import AV_SOUND, NumericalSettings  # noqa: F401  (re-exported)
 
 
 def set_threads(threads: int) -> None:
@@ -210,11 +161,17 @@ def _commit(rho, rho_ref, k_ref, s, rho_s, p, regime, sigma_factor, shear_factor
 
 
 class Integrator:
-    """Advances :class:`Particles` in time.  ``spacing`` sets h = h_factor * spacing."""
+    """Advances :class:`Particles` in time.  ``spacing`` sets h = h_factor * spacing.
+    ``settings`` / ``material`` not given: the frozen ones of ``physics_version`` (default:
+    the geometry's, physics.default_version); ``physics_version`` after set-up: the frozen
+    version they are, or "custom"."""
+
+    geometry = "3d"  #: the scene geometry this solver runs (physics.default_version)
 
     def __init__(self, particles: Particles, spacing: float,
                  settings: NumericalSettings | None = None, rho_s: float = RHO_S,
-                 pairs: str = "half", material: MaterialVariant | None = None):
+                 pairs: str = "half", material: MaterialVariant | None = None,
+                 physics_version: int | None = None):
         from . import checks
         if not isinstance(particles, Particles):
             raise TypeError(f"particles is a {type(particles).__name__}, not a "
@@ -222,8 +179,8 @@ class Integrator:
         checks.positive("spacing", spacing, "lattice spacing, metres")
         checks.positive("rho_s", rho_s, "matrix density, kg/m^3")
         self.P = particles
-        self.settings = settings or NumericalSettings()
-        self.material = material or MaterialVariant()
+        self.settings, self.material, self.physics_version = physics.resolve(
+            settings, material, physics_version, self.geometry)
         self.h = self.settings.h_factor * float(spacing)
         self.kind = kernel_id(self.settings.kernel)
         self.rho_s = float(rho_s)

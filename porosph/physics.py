@@ -19,14 +19,13 @@ alter an outcome is a new version (records of the old one are kept beside it).
   study (replication.timestep; tests/test_timestep.py), where at 10.4 mm the paper's rule
   moves thresholds with the step and the radial return does not beyond the bisection width
   (at 7.8 mm the reference case still moved between 0.3 and 0.2: see the time-step chapter).
-
 ``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
 axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):
 ``default_version(geometry)``.
 """
 from __future__ import annotations
 
-from .integrator import NumericalSettings
+from .settings import NumericalSettings
 from .material import MaterialVariant
 
 #: The default version of sweeps, comparisons and the book (3-D; see default_version).
@@ -78,3 +77,32 @@ def default_version(geometry: str = "3d") -> int:
     if runs_in(PHYSICS_VERSION, geometry):
         return PHYSICS_VERSION
     return max(v for v in FROZEN if runs_in(v, geometry))
+
+
+def version_of(settings: NumericalSettings, material: MaterialVariant) -> int | None:
+    """The newest frozen version whose setting and material are exactly these (None: a
+    study setting that no version froze)."""
+    got = [v for v in FROZEN if (frozen_settings(v), frozen_material(v)) == (settings, material)]
+    return max(got) if got else None
+
+
+def resolve(settings: NumericalSettings | None, material: MaterialVariant | None,
+            physics_version: int | None = None, geometry: str = "3d"):
+    """The (settings, material, version) a solver or run uses: what is given explicitly,
+    the rest from ``physics_version`` (default: the geometry's, :func:`default_version`).
+    The version returned is the frozen one the final pair matches, or ``"custom"`` where
+    an explicit setting or material matches none -- never None, so every record says
+    which numerics ran."""
+    v = default_version(geometry) if physics_version is None else check_version(physics_version)
+    if not runs_in(v, geometry):
+        raise ValueError(f"physics_version={v} has no form in the {geometry} solver: valid "
+                         f"there {[u for u in sorted(FROZEN) if runs_in(u, geometry)]}")
+    if settings is not None and not isinstance(settings, NumericalSettings):
+        raise TypeError(f"settings is a {type(settings).__name__}, not a NumericalSettings")
+    if material is not None and not isinstance(material, MaterialVariant):
+        raise TypeError(f"material is a {type(material).__name__}, not a MaterialVariant")
+    settings = frozen_settings(v) if settings is None else settings
+    material = frozen_material(v) if material is None else material
+    if (settings, material) == (frozen_settings(v), frozen_material(v)):
+        return settings, material, v
+    return settings, material, version_of(settings, material) or "custom"

@@ -15,13 +15,12 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from . import checks, io
+from . import checks, io, physics
 from . import diagnostics as dg
 from .checkpoint import checkpoint_lock, load_checkpoint, save_checkpoint_file  # noqa: F401
 from .integrator import NumericalSettings
 from .io import SnapshotWriter, git_commit, provenance
 from .kernels import SUPPORT
-from .material import MaterialVariant
 from .naming import record_stem, scenario_name  # noqa: F401
 from .scenes import CollisionScene
 from .solver import solver_class, solver_for
@@ -407,7 +406,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
                   max_wall_s: float | None = None, link_factor: float = 1.0,
                   early_stop: bool = False, rule: DecisionRule | None = None,
                   material=None, checkpoint_path=None, checkpoint_every_s: float = 600.0,
-                  stop_after_steps: int | None = None, device: str = "cpu") -> dict:
+                  stop_after_steps: int | None = None, device: str = "cpu",
+                  physics_version: int | None = None) -> dict:
     """Simulate a collision and return its result record (a JSON-able dict).
 
     Stops at ``t_end`` or, with ``stop_on_fragmentation``, as soon as the largest fragment
@@ -415,7 +415,10 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     friends-of-friends groups with linking length ``link_factor`` x kernel support 2h.
     The growth decision of ``rule`` (:class:`DecisionRule`) is always evaluated and
     recorded (``t_decided``, ``m1_decided``); with ``early_stop`` the run also stops there.
-    ``material``: a material.MaterialVariant for hypothesis tests (default: the paper's).
+    ``settings`` / ``material``: a NumericalSettings / material.MaterialVariant for a study;
+    what is not given is the frozen setting of ``physics_version`` (default: the scene
+    geometry's, physics.default_version), and the record's ``physics_version`` says which
+    frozen version ran ("custom" for a study setting no version froze).
     Every stop reason is one of porosph.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
     'gpu' for the 3-D pair loop on a CUDA GPU (porosph.gpu).
 
@@ -428,11 +431,12 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     :class:`RunInterrupted`: a killed sweep loses no simulated time."""
     from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
-    settings = settings or NumericalSettings()
     from .scenes import CollisionScene
     if not isinstance(scene, CollisionScene):
         raise TypeError(f"scene is a {type(scene).__name__}, not a scenes.CollisionScene "
                         "(build one with porosph.scenes.collision)")
+    settings, material, version = physics.resolve(settings, material, physics_version,
+                                                  scene.geometry)
     check_run_options(t_end, check_interval, snapshot_path, snapshot_interval, max_wall_s,
                       link_factor, checkpoint_path, checkpoint_every_s)
     ckpt = Path(checkpoint_path) if checkpoint_path else None
@@ -442,9 +446,10 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
             raise ValueError(f"checkpoint_path: checkpoints are implemented for 3-D and quarter "
                              f"scenes only, not geometry={scene.geometry!r}")
     check_stop_after_steps(stop_after_steps, ckpt is not None)
-    run = _Run(scene, settings, material or MaterialVariant(), rule or DecisionRule(), t_end,
+    run = _Run(scene, settings, material, rule or DecisionRule(), t_end,
                check_interval, stop_on_fragmentation, early_stop, link_factor, max_wall_s,
                ckpt, checkpoint_every_s, stop_after_steps, device)
+    run.rec["physics_version"] = version
     # one run per checkpoint: a second one is refused, not interleaved
     lock = (io.exclusive(checkpoint_lock(ckpt), f"checkpoint {ckpt}") if ckpt
             else contextlib.nullcontext())

@@ -25,17 +25,18 @@ TOLERANCES = dict(
 
 def stress_run(phi: float, v: float, R_p: float, R_t: float = 0.10,
                spacing: float = 0.012, t_end: float = 0.1, settings=None,
-               material=None) -> dict:
+               material=None, physics_version: int | None = None) -> dict:
     """Simulate one collision without stopping at fragmentation and measure the checks.
     A projectile larger than the target is simulated as the same collision seen from the
-    other body (the larger one at rest)."""
-    from .integrator import Integrator, NumericalSettings
+    other body (the larger one at rest).  ``settings`` / ``material`` not given: the frozen
+    ones of ``physics_version`` (default: physics.default_version())."""
+    from .integrator import Integrator
     from .diagnostics import energy_budget
     from .scenes import collision
 
     scene = collision(max(R_t, R_p), min(R_t, R_p), phi, v, spacing)
-    it = Integrator(scene.particles, scene.spacing, settings or NumericalSettings(),
-                    material=material)
+    it = Integrator(scene.particles, scene.spacing, settings, material=material,
+                    physics_version=physics_version)
     e0 = energy_budget(it.P)["total"]
     t0 = time.perf_counter()
     dts, worst_speed, finite = [], 0.0, True
@@ -55,7 +56,7 @@ def stress_run(phi: float, v: float, R_p: float, R_t: float = 0.10,
     P = it.P
     out = dict(phi=phi, v=v, R_p=R_p, R_t=R_t, spacing=spacing, t_end=t_end,
                n_particles=int(P.n), steps=len(dts), wall_s=time.perf_counter() - t0,
-               finite=finite)
+               finite=finite, physics_version=it.physics_version)
     if finite:
         eb = energy_budget(P)
         d, _ = cKDTree(P.x).query(P.x, k=2)

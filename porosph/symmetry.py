@@ -188,6 +188,7 @@ class MirrorIntegrator(GhostIntegrator):
     """:class:`~porosph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
     with two mirror planes (see the module docstring); same scheme and material model."""
 
+    geometry = "quarter"
     mirror_axes = (0, 1)
     pair_forms = ("half", "full")
     checkpointable = True

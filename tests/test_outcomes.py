@@ -28,9 +28,16 @@ def test_reference_pair_fragments_at_25_m_s():
     assert bulk[-1] > 0.1 * kin[-1]
 
 
+#: the run-control tests below pin physics v2, the version they were sized on (under v3 the
+#: merged body at 12 mm rings past 0.3 s before the growth decision)
+V = 2
+
+
 @pytest.mark.slow
 def test_reference_pair_grows_at_5_m_s():
-    rec = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False)
+    rec = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False,
+                        physics_version=V)
+    assert rec["physics_version"] == V
     assert rec["stop_reason"] == "t_end"
     assert rec["growth"] is True
     assert rec["m1"] == pytest.approx(rec["m_t"] + rec["m_p"], rel=1e-9)  # perfect sticking
@@ -52,9 +59,10 @@ def test_reference_pair_grows_at_5_m_s():
 
 @pytest.mark.slow
 def test_early_stop_gives_the_full_run_outcome_sooner():
-    full = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False)
+    full = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False,
+                         physics_version=V)
     short = run_collision(collision(0.10, 0.06, 0.35, 5.0, 0.012), t_end=0.3, progress=False,
-                          early_stop=True)
+                          early_stop=True, physics_version=V)
     assert short["stop_reason"] == "decided" and short["t_stop"] < full["t_stop"]
     assert short["growth"] is full["growth"] is True
     assert short["m1"] == pytest.approx(full["m1"], rel=0.01)

@@ -223,7 +223,7 @@ def test_wall_limited_run_carries_no_outcome():
 def test_time_step_bounded_by_the_approach_speed():
     from porosph.integrator import Integrator, NumericalSettings
     sc = collision(0.04, 0.02, 0.15, 30.0, 0.008)
-    plain = Integrator(sc.particles, sc.spacing)
+    plain = Integrator(sc.particles, sc.spacing, NumericalSettings())  # no bound (v2's)
     bounded = Integrator(collision(0.04, 0.02, 0.15, 30.0, 0.008).particles, sc.spacing,
                          NumericalSettings(approach_cfl=0.3))
     # before contact only the body's own signal speed limits dt: the projectile closes

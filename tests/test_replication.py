@@ -295,6 +295,18 @@ def test_extrapolation_recovers_a_known_convergence_law():
     wide = rp.extrapolate_threshold(d, v, np.full(4, 0.5), draws=300)
     p = wide["predictions"][1]
     assert p["lo"] < 10.34 < p["hi"]  # brackets widen the interval around the truth
+    assert r["determined"]  # four spacings, p = 2, v0 = 10 > 0
+
+
+def test_a_fit_through_three_points_or_to_a_negative_limit_is_not_determined():
+    """Three spacings fit three parameters exactly (nothing is tested); a fit with p < 1 or
+    a negative continuum limit extrapolates past what the points say: neither is drawn."""
+    d = np.array([10.4, 7.8, 5.2])
+    three = rp.extrapolate_threshold(d, 10.0 + 0.05 * d ** 2, np.full(3, 1e-6), draws=20)
+    assert three["fits"] and not three["determined"]
+    d4 = np.array([10.4, 7.8, 5.2, 2.6])
+    neg = rp.extrapolate_threshold(d4, -7.0 + 8.0 * d4 ** 0.42, np.full(4, 1e-6), draws=20)
+    assert neg["fits"] and neg["predictions"][0]["median"] < 0 and not neg["determined"]
 
 
 def test_extrapolation_without_an_admissible_fit_predicts_nothing():

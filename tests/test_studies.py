@@ -304,3 +304,10 @@ def test_ladder_trend_and_lattice_shifts():
     assert [(x["spacing_mm"], x["corner"], x["centred"]) for x in shifts] == [(2.6, "x1", "q1")]
     assert shifts[0]["shift"] == pytest.approx(law(2.6) - 1.0)
     assert shifts[0]["err"] == pytest.approx(2e-4)
+
+
+def test_benchmark_labels_name_the_code_not_its_commit():
+    from porosph.replication.studies.data import code_label
+    assert code_label("before: 25a14dd (full-buffer zeroing)") == \
+        "earlier code (full-buffer zeroing)"
+    assert code_label("after: chunk_reach") == "current code: chunk_reach"

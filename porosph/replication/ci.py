@@ -172,6 +172,18 @@ def read_baseline(path) -> dict:
     return base
 
 
+def checked_baselines(paths, every: bool = False) -> list:
+    """The baselines ``porosph check`` runs by default: those of the pipeline's default
+    version and of the newest frozen version (what the next records will be held to);
+    ``every``: all of them.  Each is read (and refused if damaged) first."""
+    from ..physics import FROZEN, PHYSICS_VERSION
+    read = [(Path(p), read_baseline(p)) for p in paths]
+    if every:
+        return [p for p, _ in read]
+    want = {PHYSICS_VERSION, max(FROZEN)}
+    return [p for p, b in read if b["physics_version"] in want]
+
+
 def ci_check(baseline: Path, root: Path, workers: int = 2, progress: bool = True) -> dict:
     """Re-simulate the baseline's scenarios from scratch under ``root`` and compare.
 

@@ -16,7 +16,10 @@ def extrapolate_threshold(spacing, v_th, err, at=(0.0, PAPER_SPACING_MM), draws:
     A threshold is only known inside its bracket, so the uncertainty comes from refitting
     ``draws`` times with each v_th drawn uniformly within +-err; returns the median and the
     16/84 % quantiles of each prediction and of p (fits that fail or give p outside
-    [0.25, 6] are dropped and counted; with none left the predictions and p are None)."""
+    [0.25, 6] are dropped and counted; with none left the predictions and p are None).
+    ``determined``: whether the fit says something beyond its points -- more points than
+    parameters (>= 4 spacings), an order p >= 1 and a positive continuum limit (median over
+    the refits, when ``at`` starts with 0); a figure draws the fit only then."""
     import warnings
 
     from scipy.optimize import OptimizeWarning, curve_fit
@@ -50,9 +53,12 @@ def extrapolate_threshold(spacing, v_th, err, at=(0.0, PAPER_SPACING_MM), draws:
         ps.append(p)
     if not preds:  # no refit gave an admissible order: nothing to predict
         return dict(at_mm=at.tolist(), predictions=[None] * len(at), order=None, fits=0,
-                    dropped=dropped)
+                    dropped=dropped, determined=False)
     preds = np.array(preds)
     q = lambda a: dict(median=float(np.median(a)), lo=float(np.quantile(a, 0.16)),
                        hi=float(np.quantile(a, 0.84)))
+    order = q(np.array(ps))
+    v0_ok = at[0] != 0.0 or float(np.median(preds[:, 0])) > 0.0
     return dict(at_mm=at.tolist(), predictions=[q(preds[:, i]) for i in range(len(at))],
-                order=q(np.array(ps)), fits=len(ps), dropped=dropped)
+                order=order, fits=len(ps), dropped=dropped,
+                determined=bool(len(d) >= 4 and order["median"] >= 1.0 and v0_ok))

@@ -1,0 +1,60 @@
+"""The numerical setting of a run: choices the paper does not state (kernel, smoothing
+length, artificial viscosity, time step, corrections).  The dataclass holds no physics
+version; porosph.physics names the frozen settings, and every solver defaults to the
+frozen setting of the default version (physics.resolve)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from numbers import Real
+
+from .kernels import kernel_id
+
+AV_SOUND = ("longitudinal", "bulk")
+
+
+@dataclass(frozen=True)
+class NumericalSettings:
+    """Numerical choices (not physics).  The field defaults are physics v2's, the base that
+    porosph.physics.FROZEN builds each version on: use ``physics.frozen_settings(version)``
+    for a version's setting.
+
+    h_factor: smoothing length over lattice spacing; kernel: 'cubic' | 'wendland';
+    alpha, beta: Monaghan artificial viscosity; cfl: Courant factor on the signal speed;
+    skin: Verlet-list skin as a fraction of the kernel support; artificial_stress: epsilon of
+    Monaghan's (2000) artificial stress against the tensile instability (0 = off, the frozen
+    setting; 3-D solver only; a study option, see the performance chapter); approach_cfl:
+    C of dt <= C h / v_approach, v_approach the largest relative speed of any two
+    particles (bounded by the spread of the velocities), so that no pair closes more than
+    C h in a step -- before contact the signal speed knows nothing of the approaching body
+    (0 = off); gradient_correction: the kernel-gradient (tensorial) correction, see
+    correction.correction_half; av_sound: the sound speed in the artificial viscosity,
+    'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
+    (the group code's for the Sirono EOS)."""
+
+    h_factor: float = 1.2
+    kernel: str = "cubic"
+    alpha: float = 1.0
+    beta: float = 2.0
+    cfl: float = 0.3
+    skin: float = 0.1
+    artificial_stress: float = 0.0
+    approach_cfl: float = 0.0
+    gradient_correction: bool = False
+    av_sound: str = "longitudinal"
+
+    def __post_init__(self):
+        kernel_id(self.kernel)
+        if not isinstance(self.gradient_correction, bool):
+            raise ValueError(f"gradient_correction={self.gradient_correction!r} must be "
+                             "True or False")
+        if self.av_sound not in AV_SOUND:
+            raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
+        for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
+                             ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
+                             ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0)):
+            val = getattr(self, name)
+            if isinstance(val, bool) or not isinstance(val, Real):
+                raise TypeError(f"{name}={val!r} must be a number in [{lo}, {hi}]")
+            if not (lo <= val <= hi):
+                raise ValueError(f"{name}={val!r} is outside its valid range [{lo}, {hi}]")
+            object.__setattr__(self, name, float(val))
