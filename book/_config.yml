@@ -8,3 +8,5 @@ sphinx:
   config:
     suppress_warnings: ["mystnb.unknown_mime_type"]
     html_show_copyright: false
+    html_static_path: ["_static"]
+    html_css_files: ["tables.css"]

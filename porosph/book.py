@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,30 +31,109 @@ def emit_stamp(kind: str, payload: dict) -> None:
     display({STAMP_MIME: dict(kind=kind, payload=payload)}, raw=True)
 
 
+#: record field names as a reader reads them (units in brackets)
+HEADERS = {
+    "v_th": "v_th (m/s)", "v_grow": "fastest growth (m/s)", "v": "v (m/s)",
+    "v_frag": "slowest fragmentation (m/s)", "err": "± (m/s)", "phi": "φ",
+    "m1_mt": "m1/m_t", "m1_over_mt": "m1/m_t", "physics_version": "physics version",
+    "n_particles": "particles", "phi_largest": "φ of the largest body", "m_t": "m_t (kg)",
+    "m_p": "m_p (kg)", "t_decided": "decided at (s)", "t_end": "t_end (s)",
+    "published": "paper", "ours": "ours", "config": "configuration",
+}
+#: trailing name parts that are units
+UNITS = {"s": "s", "mm": "mm", "cm": "cm", "min": "min", "h": "h", "us": "µs", "ms": "ms",
+         "percent": "%"}
+#: name parts spelled as symbols
+WORDS = {"phi": "φ", "mt": "m_t", "av": "AV", "abs": "|…|", "vs": "vs", "dt": "dt",
+         "th": "th"}
+
+
+def header(name) -> str:
+    """A column name as a table header: a record field (snake_case) in words with its unit
+    in brackets (``wall_run_median_s`` -> 'wall run median (s)'); a name already written
+    for a reader (spaces, symbols, capitals after the first letter) is kept."""
+    name = str(name)
+    if name in HEADERS:
+        return HEADERS[name]
+    if " " in name or not name.isascii() or not name.replace("_", "").isalnum():
+        return name
+    for a, b in (("m1_over_mt", "m1/m_t"), ("m1_mt", "m1/m_t"), ("m2_mt", "m2/m_t")):
+        if name.startswith(a + "_"):
+            return f"{b} {header(name[len(a) + 1:])}"
+    parts = name.split("_")
+    unit = None
+    if len(parts) > 2 and parts[-2] == "per" and parts[-1] in UNITS:  # updates_per_s
+        parts = parts[:-2] + [f"per {UNITS[parts[-1]]}"]
+    elif len(parts) > 1 and parts[-2] not in ("over", "vs") and parts[-1] in UNITS:
+        unit = UNITS[parts[-1]]
+        parts = parts[:-1]
+    if parts[0] in ("R", "E", "m1", "m2", "v", "t") and len(parts) > 1:  # R_p, E_diss, ...
+        parts = [f"{parts[0]}_{parts[1]}"] + parts[2:]
+    words = [WORDS.get(p, p) for p in parts]
+    text = " ".join(words).replace("|…| error", "|error|")
+    return f"{text} ({unit})" if unit else text
+
+
+def cell(x, digits: int) -> str:
+    """One table value: '—' for missing, '±' for '+-', scientific notation below 0.01
+    (so a 1e-5 rule is not shown as 0.000), ``digits`` decimals otherwise."""
+    import math
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    if isinstance(x, str):
+        return x.replace("+-", "±")
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or hasattr(x, "dtype") and \
+            x.dtype.kind == "b":
+        return str(x)
+    if isinstance(x, int) or float(x).is_integer() and abs(x) >= 1:
+        return f"{x:,.0f}" if abs(x) >= 1e4 else f"{x:.0f}" if isinstance(x, int) else \
+            f"{x:.{digits}f}"
+    if x != 0 and abs(x) < 0.01:
+        return f"{x:.2e}"
+    return f"{x:.{digits}f}"
+
+
 def table(rows, digits: int = 3, columns=None, index: bool = False):
-    """A results table for a book page: ``digits`` decimals, "—" where a value is missing
-    (None or NaN), the index hidden unless ``index`` (a table whose rows are named by it,
-    e.g. a transposed one).  ``rows``: a DataFrame or a list of dicts; ``columns``: their
-    order (default: as given).  Returns a pandas Styler."""
+    """A results table for a book page: headers in words with units (:func:`header`),
+    values by :func:`cell` (``digits`` decimals, '—' where missing, '±', scientific
+    notation for small numbers), the index hidden unless ``index`` (a table whose rows are
+    named by it, e.g. a transposed one).  ``rows``: a DataFrame or a list of dicts;
+    ``columns``: their order (default: as given).  Returns a pandas Styler whose HTML id
+    is a hash of the table's content, so re-executing a chapter with unchanged records
+    rewrites it byte for byte."""
+    import hashlib
+
+    import numpy as np
     import pandas as pd
     df = rows if isinstance(rows, pd.DataFrame) else pd.DataFrame(list(rows))
     if columns is not None:
         df = df[list(columns)]
-    st = df.style if index else df.style.hide(axis="index")
-    return st.format(precision=digits, na_rep="—")
+    df = df.rename(columns=header)
+    key = hashlib.sha1(f"{digits}{index}{df.to_json(default_handler=str)}".encode())
+    st = df.style.set_uuid("t" + key.hexdigest()[:10])
+    st = st if index else st.hide(axis="index")
+    return st.format(lambda x: cell(x.item() if isinstance(x, np.generic) else x, digits))
+
+
+class Caption(str):
+    """A figure caption (a str) that shows nothing when it is a cell's last value: the
+    caption is displayed once, as Markdown, by :meth:`Figures.caption`."""
+
+    def _ipython_display_(self):
+        pass
 
 
 class Figures:
     """Numbered figure captions of one chapter: ``caption(text)`` shows "**Figure n.**
     text" below the figure just drawn (Markdown in a notebook, a line elsewhere) and
-    returns that string."""
+    returns that string (a :class:`Caption`, not shown again as the cell's value)."""
 
     def __init__(self):
         self.n = 0
 
     def caption(self, text: str) -> str:
         self.n += 1
-        out = f"**Figure {self.n}.** {text}"
+        out = Caption(f"**Figure {self.n}.** {text}")
         try:
             from IPython import get_ipython
             from IPython.display import Markdown, display
@@ -122,14 +202,32 @@ def stamps(nb, kind: str) -> list[dict]:
     return out
 
 
+#: papermill's per-run metadata: clocks, which differ on every execution
+RUN_CLOCKS = ("start_time", "end_time", "duration")
+
+
 def tidy(path: Path) -> None:
     """Book pages show results first: code inputs collapsed (hide-input), the parameters
-    cells (papermill's included) left out of the HTML."""
+    cells (papermill's included) left out of the HTML.  Execution clocks are dropped, so a
+    chapter re-executed on unchanged records is rewritten byte for byte."""
     import nbformat
     nb = nbformat.read(path, as_version=4)
+    for meta in [nb.metadata.get("papermill", {})] + [c.metadata.get("papermill", {})
+                                                      for c in nb.cells]:
+        for k in RUN_CLOCKS:
+            meta.pop(k, None)
+    pm = nb.metadata.get("papermill")
+    if pm is not None:  # relative, and the chapter's place: the same in every checkout
+        pm["input_path"] = f"notebooks/{path.name}"
+        pm["output_path"] = f"book/chapters/{path.name}"
     for c in nb.cells:
+        c.metadata.pop("execution", None)
         if c.cell_type != "code":
             continue
+        for o in c.get("outputs", []):  # an object's address: new on every execution
+            plain = o.get("data", {}).get("text/plain")
+            if isinstance(plain, str) and re.fullmatch(r"<.* at 0x[0-9a-f]+>", plain):
+                o["data"]["text/plain"] = re.sub(r" at 0x[0-9a-f]+>$", ">", plain)
         tags = list(c.metadata.get("tags", []))
         want = "remove-cell" if {"parameters", "injected-parameters"} & set(tags) else \
             "hide-input"
@@ -188,8 +286,32 @@ def check_book_sources() -> None:
     requires("porosph book", "book", *BOOK_MODULES)
 
 
+def headline_text(text: str, block: str) -> str:
+    """A page's text with its headline block (porosph.verdict markers) replaced by
+    ``block``; a page without the markers is refused."""
+    from .verdict import HEADLINE_END, HEADLINE_START
+    a, b = text.find(HEADLINE_START), text.find(HEADLINE_END)
+    if a < 0 or b < a:
+        raise ValueError(f"no headline markers ({HEADLINE_START} ... {HEADLINE_END}) "
+                         "on the front page")
+    return text[:a] + block + text[b + len(HEADLINE_END):]
+
+
+def write_headline(page: Path | None = None) -> str:
+    """Write the verdict's three-line headline (from the committed records) into the front
+    page between its markers; returns the block."""
+    from . import verdict
+    page = page or BOOK / "intro.md"
+    block = verdict.headline_block(verdict.headline(verdict.claims()))
+    new = headline_text(page.read_text(), block)
+    if new != page.read_text():
+        page.write_text(new)
+    return block
+
+
 def run_all(parameters: dict | None = None) -> Path:
     check_book_sources()
+    write_headline()
     for name in chapters():
         execute(name, parameters=parameters)
     return build()
@@ -215,7 +337,18 @@ _IMGCHECK = """<!doctype html><html><body><pre id="out">pending</pre><script>
       im.src = s;
     })));
     const bad = doc.querySelectorAll(".stderr, .output.error, .traceback, .output_error").length;
-    lines.push(`${p} ${ok}/${srcs.length} ${bad}`);
+    // laid out at the page width: tables wider than the article column
+    const fr = document.createElement("iframe");
+    fr.style.width = "1280px"; fr.style.height = "900px";
+    await new Promise(res => { fr.onload = res; fr.src = p; document.body.appendChild(fr); });
+    const d = fr.contentDocument;
+    const col = d.querySelector("article") || d.querySelector("main") || d.body;
+    const limit = col.getBoundingClientRect().right + 2;
+    const wide = [...d.querySelectorAll("table")].filter(
+      t => t.getBoundingClientRect().right > limit || t.scrollWidth > t.clientWidth + 2).length;
+    const head = d.body.innerText.includes("Of the paper's") ? 1 : 0;
+    fr.remove();
+    lines.push(`${p} ${ok}/${srcs.length} ${bad} ${wide} ${head}`);
   }
   document.getElementById("out").textContent = "IMGCHECK\\n" + lines.join("\\n") + "\\nEND";
 })();
@@ -226,8 +359,10 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
                   screenshot: Path | None = None, page: str = "chapters/verdict.html") -> dict:
     """Open the built book in headless Chromium over a localhost server: every page is
     loaded, its images counted as loaded in the browser (naturalWidth > 0) and its error or
-    warning (stderr) outputs counted; one page (the verdict) is screenshotted.
-    Returns {'pages': {page: (loaded, total, error_outputs)}, 'screenshot': path}."""
+    warning (stderr) outputs counted; laid out at 1280 px, the tables wider than the
+    article column are counted, and whether the verdict headline shows; one page (the
+    verdict) is screenshotted.  Returns {'pages': {page: (loaded, total, error_outputs)},
+    'wide_tables': {page: n}, 'headline': {page: bool}, 'screenshot': path}."""
     import functools
     import http.server
     import re
@@ -257,10 +392,12 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
                 raise RuntimeError(f"image check did not finish:\n{r.stdout[-2000:]}\n"
                                    f"{r.stderr[-2000:]}")
             res = {}
+            wide, head = {}, {}
             for line in m.group(1).splitlines():
-                name, frac, bad = line.rsplit(" ", 2)
+                name, frac, bad, w, hd = line.rsplit(" ", 4)
                 a, b = frac.split("/")
                 res[name] = (int(a), int(b), int(bad))
+                wide[name], head[name] = int(w), bool(int(hd))
             shot = Path(screenshot or html / "_screenshot.png")
             subprocess.run([chromium, *flags, f"--screenshot={shot}", "--window-size=1280,2400",
                             "--virtual-time-budget=10000", f"{base}/{page}"],
@@ -268,7 +405,8 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
     finally:
         srv.shutdown()
         check.unlink(missing_ok=True)
-    return dict(pages=res, screenshot=shot if shot.exists() else None)
+    return dict(pages=res, wide_tables=wide, headline=head,
+                screenshot=shot if shot.exists() else None)
 
 
 def json_list(items) -> str:

@@ -70,7 +70,16 @@ def share_verdict(agree: int, total: int) -> str:
 
 
 def _fmt(b: rp.Bracket) -> str:
-    return b.describe() if b is not None and b.kind != "none" else "-"
+    """A bracket as the book shows it: 'v ± e' to two decimals, or '> v' / '< v'."""
+    if b is None or b.kind == "none":
+        return "-"
+    if b.kind == "bracket":
+        return f"{b.v_th:.2f} ± {b.err:.2f}"
+    return b.describe()
+
+
+def _v(x: float) -> str:
+    return f"{x:.2f}".rstrip("0").rstrip(".")
 
 
 def _trend(claim, configs, label_of, version):
@@ -87,7 +96,7 @@ def _trend(claim, configs, label_of, version):
                                                 for c, x in zip(configs, b)),
                             tier=_spacing(t), verdict=UNDETERMINED)
         return dict(row, ours="-", tier="-", verdict=MISSING)
-    return dict(row, ours=", ".join(f"{label_of(c)}: {b.v_th:g}" for c, b in zip(configs, ours)),
+    return dict(row, ours=", ".join(f"{label_of(c)}: {_v(b.v_th)}" for c, b in zip(configs, ours)),
                 tier=_spacing(tier),
                 verdict=trend_verdict([b.v_th for b in ours], [b.v_th for b in paper]))
 
@@ -195,7 +204,56 @@ def claims(version: int | None = None) -> list[dict]:
     else:
         out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
                         paper=f"{len(app)} runs", ours="-", tier="-", verdict=MISSING))
+    for r in out:  # as printed: symbols, not ASCII stand-ins
+        for k in ("claim", "paper", "ours"):
+            r[k] = (r[k].replace("+-", "±").replace(">=", "≥").replace("phi", "φ")
+                    .replace("sigma_r", "σ_r"))
     return out
+
+
+#: what the headline calls each tier's spacing
+def _tier_of(row) -> str | None:
+    return row["tier"].split(" ")[0] if row["tier"] != "-" else None
+
+
+def headline(rows: list[dict], version: int | None = None) -> list[str]:
+    """Three lines a reader sees first (front page and verdict page), from the verdict
+    rows: how many claims replicate; at which spacing they were judged; what fails, and
+    the reference threshold beside the paper's."""
+    version = version or rp.PHYSICS_VERSION
+    n = len(rows)
+    count = {k: sum(r["verdict"] == k for r in rows)
+             for k in (REPRODUCED, PARTLY, NOT, UNDETERMINED, MISSING)}
+    rest = [f"{count[k]} {k}" for k in (UNDETERMINED, MISSING) if count[k]]
+    line1 = (f"Of the paper's {n} claims, {count[REPRODUCED]} are reproduced, "
+             f"{count[PARTLY]} partly and {count[NOT]} not"
+             + (f" ({', '.join(rest)})" if rest else "") + f" by porosph (physics v{version}).")
+    by_tier = {}
+    for r in rows:
+        t = _tier_of(r)
+        if t is not None:
+            by_tier[t] = by_tier.get(t, 0) + 1
+    spacing = "; ".join(f"{k} at {rp.TIERS[t] * rp.PAPER_SPACING_MM:.1f} mm"
+                        for t, k in sorted(by_tier.items(), key=lambda x: rp.TIERS[x[0]]))
+    coarse = sum(k for t, k in by_tier.items() if rp.TIERS[t] > 1)
+    line2 = (f"Judged at the finest spacing each claim has: {spacing} (the paper's is 2.6 mm)"
+             + (f"; {coarse} of {n} verdicts are therefore provisional, since our thresholds "
+                "still move with the spacing." if coarse else "."))
+    failed = [r["claim"] for r in rows if r["verdict"] == NOT]
+    ref = rows[0]
+    line3 = ((f"Not reproduced: {'; '.join(failed)}. " if failed else "")
+             + f"The reference case 10cm-6cm-35 %: ours {ref['ours']} m/s at {ref['tier']}, "
+             f"the paper's {ref['paper']} m/s at 2.6 mm.")
+    return [line1, line2, line3]
+
+
+HEADLINE_START, HEADLINE_END = "<!-- headline: porosph.verdict.headline -->", "<!-- /headline -->"
+
+
+def headline_block(lines) -> str:
+    """The front page's headline block (between the two markers)."""
+    return "\n\n".join([HEADLINE_START, *[f"**{ln}**" if i == 0 else ln
+                                            for i, ln in enumerate(lines)], HEADLINE_END])
 
 
 def stamp_payload(rows: list[dict], version: int | None = None) -> dict:

@@ -77,6 +77,46 @@ def test_pages_hide_code_and_parameters():
                 assert tags & {"hide-input", "remove-cell"}, (name, c.source[:60])
 
 
+def test_pages_show_each_caption_once_and_no_myst_comment_cuts_a_sentence():
+    """A caption is Markdown output only (never also a raw string value), and no Markdown
+    line begins with '%' (MyST reads it as a comment and drops the line)."""
+    import nbformat
+    from porosph import book
+    for name in book.chapters():
+        nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
+        for c in nb.cells:
+            if c.cell_type == "markdown":
+                assert not any(line.lstrip().startswith("%")
+                               for line in c.source.splitlines()), (name, c.source[:60])
+            for o in c.get("outputs", []):
+                text = o.get("data", {}).get("text/plain", "")
+                assert not text.lstrip("'\"").startswith("**Figure"), (name, text[:60])
+    for md in book.BOOK.glob("*.md"):
+        assert not any(line.lstrip().startswith("%") for line in md.read_text().splitlines()), md
+
+
+def test_front_page_headline_matches_the_committed_records():
+    """The three headline lines on the front page are the verdict's, recomputed from the
+    records (porosph book rewrites them; run it after the records change)."""
+    from porosph import book
+    from porosph import verdict as vd
+    text = (book.BOOK / "intro.md").read_text()
+    lines = vd.headline(vd.claims())
+    assert len(lines) == 3
+    assert vd.headline_block(lines) in text
+    assert text.index(vd.HEADLINE_START) < text.index("## ")  # before the first section
+    assert book.headline_text(text, "X") != text
+
+
+def test_a_chapter_re_executed_on_unchanged_records_is_the_committed_file(tmp_path):
+    """Executing a chapter again rewrites it byte for byte (no clocks, absolute paths,
+    object addresses or random table ids), so a rebuild leaves the checkout clean."""
+    from porosph import book
+    out = book.execute("verdict", out_dir=tmp_path)
+    committed = book.BOOK / "chapters" / "verdict.ipynb"
+    assert out.read_bytes() == committed.read_bytes()
+
+
 def test_verdict_rules():
     from porosph import replication as rp
     from porosph import verdict as vd
@@ -95,8 +135,9 @@ def test_verdict_rules():
 @pytest.mark.skipif(not __import__("os").path.exists("/usr/bin/chromium"),
                     reason="Debian chromium not installed (make test installs it with apt)")
 def test_built_book_shows_its_figures_in_a_browser(tmp_path):
-    """Headless Chromium loads every chapter's images (naturalWidth > 0) and screenshots a
-    chapter page with figures on it (not a blank page)."""
+    """Headless Chromium loads every chapter's images (naturalWidth > 0), shows the
+    headline on the front and verdict pages, lays out no table wider than the page at
+    1280 px, and screenshots a chapter page with figures on it (not a blank page)."""
     import matplotlib.image as mpimg
     import numpy as np
 
@@ -112,6 +153,10 @@ def test_built_book_shows_its_figures_in_a_browser(tmp_path):
         assert bad == 0, f"{page} shows {bad} error or warning outputs"
         if page in chapters:
             assert total >= 1, f"{page} has no figure"
+    assert res["headline"]["intro.html"], "the front page does not show the headline"
+    assert res["headline"]["chapters/verdict.html"]
+    wide = {p: n for p, n in res["wide_tables"].items() if n}
+    assert not wide, f"tables wider than the page at 1280 px: {wide}"
     img = mpimg.imread(res["screenshot"])[..., :3]
     coloured = np.abs(img - img.mean(axis=2, keepdims=True)).max(axis=2) > 0.1
     assert coloured.mean() > 0.002  # coloured figure content rendered on the page

@@ -89,3 +89,33 @@ def test_captions_are_numbered_and_name_every_tier(capsys):
     assert figs.caption("a").startswith("**Figure 1.**")
     assert figs.caption("b") == "**Figure 2.** b"
     assert "**Figure 2.** b" in capsys.readouterr().out
+
+
+def test_a_caption_is_shown_once_and_a_table_id_is_stable():
+    """A caption as a cell's last value adds no second, raw output; a table's HTML is the
+    same on every execution (no random id), and differs when its content does."""
+    import pandas as pd
+    from IPython.core.interactiveshell import InteractiveShell
+
+    from porosph.book import Figures, table
+    shell = InteractiveShell.instance()
+    fmt = shell.display_formatter.format(Figures().caption("x"))
+    assert fmt == ({}, {})  # _ipython_display_ handled it: no text/plain repr
+    df = pd.DataFrame(dict(a=[1.0, 2.0], b=["x", "y"]))
+    assert table(df).to_html() == table(df.copy()).to_html()
+    assert table(df).to_html() != table(df.assign(a=[1.0, 3.0])).to_html()
+
+
+def test_tables_use_words_units_symbols_and_readable_numbers():
+    from porosph.book import cell, header, table
+    assert header("wall_run_median_s") == "wall run median (s)"
+    assert header("spacing_mm") == "spacing (mm)"
+    assert header("v_th") == "v_th (m/s)" and header("phi") == "φ"
+    assert header("mean_abs_error") == "mean |error|"
+    assert header("Courant factor") == "Courant factor"  # already a reader's name
+    assert cell(1e-5, 3) == "1.00e-05"  # not 0.000
+    assert cell(12.25, 2) == "12.25" and cell(None, 2) == "—" and cell(float("nan"), 2) == "—"
+    assert cell("19.63 +- 0.29", 2) == "19.63 ± 0.29"
+    html = table([dict(v_th=19.63, kinetic_fraction=1e-5, ours="1 +- 2")], digits=2).to_html()
+    assert "v_th (m/s)" in html and "1.00e-05" in html and "1 ± 2" in html
+    assert "kinetic_fraction" not in html
