@@ -19,6 +19,12 @@ alter an outcome is a new version (records of the old one are kept beside it).
   study (replication.timestep; tests/test_timestep.py), where at 10.4 mm the paper's rule
   moves thresholds with the step and the radial return does not beyond the bisection width
   (at 7.8 mm the reference case still moved between 0.3 and 0.2: see the time-step chapter).
+* **v5** -- v4 at a Courant factor of 0.2: the largest step at which the time-step study's
+  thresholds agree with those at the next smaller step to the bisection width (+-0.25 m/s)
+  in every configuration measured -- at 10.4 mm for phi = 15, 25 and 35 % (0.3 and 0.2
+  agree there too) and at 7.8 mm for the reference case, where 0.3 does not (17.87 against
+  20.87 m/s at 0.2 and at 0.15).  About 1.5 times v4's steps per run.
+
 ``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
 axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):
 ``default_version(geometry)``.
@@ -37,6 +43,9 @@ FROZEN = {
             material=dict(sigma_floor_phi=0.125)),
     4: dict(settings=dict(gradient_correction=True, av_sound="bulk", approach_cfl=0.3,
                           cfl=0.3),
+            material=dict(sigma_floor_phi=0.125, radial_return=True)),
+    5: dict(settings=dict(gradient_correction=True, av_sound="bulk", approach_cfl=0.3,
+                          cfl=0.2),
             material=dict(sigma_floor_phi=0.125, radial_return=True)),
 }
 

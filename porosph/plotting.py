@@ -311,7 +311,12 @@ def timestep_figure(rows, families=None):
     matplotlib Figure."""
     import matplotlib.pyplot as plt
     fams = list(dict.fromkeys(families or [r["family"] for r in rows]))
-    fig, axes = plt.subplots(1, len(fams), figsize=(3.4 * len(fams), 3.6), squeeze=False)
+    ncol = min(3, len(fams))
+    nrow = -(-len(fams) // ncol)
+    fig, grid = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 3.3 * nrow + 0.6), squeeze=False)
+    for ax in grid.flat[len(fams):]:
+        ax.set_visible(False)
+    axes = [list(grid.flat[:len(fams)])]
     style = {"paper": ("s", "k", "paper's rule f = min(1, Y²/3J₂)"),
              "radial": ("o", "C3", "radial return √f")}
     for ax, fam in zip(axes[0], fams):
@@ -339,7 +344,8 @@ def timestep_figure(rows, families=None):
         ax.set_title(fam, fontsize=10)
         ax.set_xlabel("Courant factor")
         ax.set_xlim(0.1, 0.65)
-    axes[0][0].set_ylabel("v_th [m/s]")
+    for row in grid:
+        row[0].set_ylabel("v_th [m/s]")
     axes[0][0].plot([], [], "o", ms=12, mfc="none", mec="0.5",
                     label="a physics version's setting")
     if any(r["bracket"] == "inverted" for r in rows):
@@ -347,5 +353,5 @@ def timestep_figure(rows, families=None):
                         label="not monotonic: fragments below a speed that grows")
     fig.legend(*axes[0][0].get_legend_handles_labels(), loc="lower center", ncol=3,
                fontsize=9, frameon=False)
-    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    fig.tight_layout(rect=(0, 0.6 / (3.3 * nrow + 0.6), 1, 1))
     return fig

@@ -119,3 +119,16 @@ def test_tables_use_words_units_symbols_and_readable_numbers():
     html = table([dict(v_th=19.63, kinetic_fraction=1e-5, ours="1 +- 2")], digits=2).to_html()
     assert "v_th (m/s)" in html and "1.00e-05" in html and "1 ± 2" in html
     assert "kinetic_fraction" not in html
+
+
+def test_timestep_figure_has_one_panel_per_family():
+    import matplotlib
+    matplotlib.use("Agg")
+    from porosph.plotting import timestep_figure
+    rows = [dict(family=f"f{k}", rule=rule, cfl=c, v_grow=10.0 + k, v_frag=10.5 + k,
+                 v_th=10.25 + k, err=0.25, bracket="bracket", frozen_as=[5] if c == 0.2 else [])
+            for k in range(5) for rule in ("paper", "radial") for c in (0.2, 0.3)]
+    fig = timestep_figure(rows)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in shown] == [f"f{k}" for k in range(5)]
+    assert fig.get_size_inches()[0] < 12  # at most three panels side by side

@@ -42,6 +42,7 @@ class Family:
 FAMILIES = {f.name: f for f in (
     Family("reference 10.4 mm", (0.35, 0.10, 0.06), "x4", 19.63),
     Family("reference 7.8 mm", (0.35, 0.10, 0.06), "x3", 16.87),
+    Family("reference 5.2 mm quarter", (0.35, 0.10, 0.06), "q2", 13.05),
     Family("10cm-6cm-25% 10.4 mm", (0.25, 0.10, 0.06), "x4", 16.76),
     Family("10cm-6cm-15% 10.4 mm", (0.15, 0.10, 0.06), "x4", 11.56),
 )}
@@ -61,6 +62,7 @@ STUDY = (
     ("10cm-6cm-25% 10.4 mm", "paper", 0.2), ("10cm-6cm-15% 10.4 mm", "paper", 0.2),
     ("10cm-6cm-25% 10.4 mm", "radial", 0.4), ("10cm-6cm-15% 10.4 mm", "radial", 0.4),
     ("reference 7.8 mm", "radial", 0.4), ("reference 7.8 mm", "paper", 0.2),
+    ("reference 5.2 mm quarter", "radial", 0.2), ("reference 5.2 mm quarter", "radial", 0.15),
 )
 
 
@@ -83,6 +85,28 @@ def versions_at(rule: str, cfl: float) -> list[int]:
     return [v for v in sorted(FROZEN) if (frozen_settings(v), frozen_material(v)) == want]
 
 
+def study_point(version: int):
+    """The (rule, cfl) of the study at which a frozen version's setting is the base
+    version's with only the rule and the Courant factor changed, or None."""
+    from ..physics import frozen_material
+    cfl = frozen_settings(version).cfl
+    for rule in RULES:
+        if version in versions_at(rule, cfl):
+            return rule, cfl
+    return None
+
+
+def version_records(tier: str, version: int) -> dict:
+    """A version's records at a tier: its tier records and, where its setting is a point
+    of this study, the study's records there (the same numerics, run before the version was
+    frozen; a tier record wins where both have a scenario)."""
+    recs = load_records(tier, None, version)
+    point = study_point(version)
+    if point is None:
+        return recs
+    return {**load_records(tier, study_root(study_name(*point)), BASE_VERSION), **recs}
+
+
 def family_root(rule: str, cfl: float):
     """Where a (rule, cfl) point's runs go, and as which version: the tier records of the
     newest version frozen at that setting, else the study's own root (base version)."""
@@ -93,16 +117,18 @@ def family_root(rule: str, cfl: float):
 
 
 def bisect_family(family: str, rule: str, cfl: float, tol: float = 0.25,
-                  threads: int = 1, max_runs: int = 10) -> dict:
-    """v_th of a family at one (rule, cfl) to +-tol, seeded at the v3 threshold +- tol and
-    widened by steps of 2 tol, 4 tol, ... (runs already recorded are reused)."""
+                  threads: int = 1, max_runs: int = 10, bracket: Bracket | None = None,
+                  checkpoint: bool = True) -> dict:
+    """v_th of a family at one (rule, cfl) to +-tol, seeded at ``bracket`` (default: the v3
+    threshold +- tol) and widened by steps of 2 tol, 4 tol, ... (runs already recorded are
+    reused; each run checkpoints, so a killed bisection resumes mid-run)."""
     fam = FAMILIES[family]
     from .runs import bisect_threshold
     root, version = family_root(rule, cfl)
     v0 = fam.v3_threshold
-    return bisect_threshold(fam.config, fam.tier, tol=tol, root=root,
-                            bracket=Bracket(round(v0 - tol, 4), round(v0 + tol, 4)),
-                            max_runs=max_runs, threads=threads,
+    seed = bracket or Bracket(round(v0 - tol, 4), round(v0 + tol, 4))
+    return bisect_threshold(fam.config, fam.tier, tol=tol, root=root, bracket=seed,
+                            max_runs=max_runs, threads=threads, checkpoint=checkpoint,
                             settings=None if root is None else dict(cfl=cfl),
                             material=None if root is None else RULES[rule], step=2 * tol,
                             physics_version=version)
@@ -111,13 +137,15 @@ def bisect_family(family: str, rule: str, cfl: float, tol: float = 0.25,
 def family_runs(family: str, rule: str, cfl: float) -> list:
     """The finished records of a family at one (rule, cfl), (v, record) sorted by v: the
     study's own and those of every version frozen at that setting (the same numerics)."""
+    from .tiers import tier_scenario
     fam = FAMILIES[family]
     sources = [(study_root(study_name(rule, cfl)), BASE_VERSION)]
     sources += [(None, v) for v in versions_at(rule, cfl)]
     got = {}
-    for root, version in sources:
+    for root, version in sources:  # a quarter tier's runs are the axis-centred twins
         for sc, r in load_records(fam.tier, root, version).items():
-            if (sc == Scenario(*fam.config, sc.v) and r.get("status") == "ok"):
+            if (sc == tier_scenario(Scenario(*fam.config, sc.v), fam.tier)
+                    and r.get("status") == "ok"):
                 got[sc.v] = r
     return sorted(got.items(), key=lambda x: x[0])
 
@@ -188,23 +216,25 @@ def findings(rows) -> list[str]:
                        f"m/s over Courant factors {cfls} "
                        f"(spread {max(vs) - min(vs):.2f} m/s; bisection half-widths up to "
                        f"{max(r['err'] for r in got):.2f} m/s)")
-    pairs = []  # the radial return at the v4 step against a smaller one
-    for fam in dict.fromkeys(r["family"] for r in rows):
-        at = {r["cfl"]: r for r in rows if r["family"] == fam and r["rule"] == "radial"}
-        if 0.3 in at and 0.2 in at:
-            pairs.append((fam, at[0.3], at[0.2]))
-    if pairs:
+    for big, small in ((0.3, 0.2), (0.2, 0.15)):  # the radial return, step against step
+        pairs = []
+        for fam in dict.fromkeys(r["family"] for r in rows):
+            at = {r["cfl"]: r for r in rows if r["family"] == fam and r["rule"] == "radial"}
+            if big in at and small in at:
+                pairs.append((fam, at[big], at[small]))
+        if not pairs:
+            continue
         same = [f for f, a, b in pairs
                 if (a["v_grow"], a["v_frag"]) == (b["v_grow"], b["v_frag"])]
-        out.append(f"The radial return at Courant factors 0.3 and 0.2: the same bracket in "
-                   f"{len(same)} of {len(pairs)} configurations measured at both"
+        out.append(f"The radial return at Courant factors {big:g} and {small:g}: the same "
+                   f"bracket in {len(same)} of {len(pairs)} configurations measured at both"
                    + (f" ({', '.join(same)})" if same else "") + ".")
         for fam, a, b in pairs:
             if fam not in same:
-                at3 = Bracket(a["v_grow"], a["v_frag"]).describe()
-                at2 = Bracket(b["v_grow"], b["v_frag"]).describe()
-                out.append(f"{fam}, the radial return: {at3} m/s at 0.3 against {at2} m/s "
-                           "at 0.2.")
+                at_big = Bracket(a["v_grow"], a["v_frag"]).describe()
+                at_small = Bracket(b["v_grow"], b["v_frag"]).describe()
+                out.append(f"{fam}, the radial return: {at_big} m/s at {big:g} against "
+                           f"{at_small} m/s at {small:g}.")
     for r in rows:
         if r["bracket"] == "inverted":
             out.append(f"{r['family']}, {RULE_LABELS[r['rule']]}, Courant factor "
@@ -218,10 +248,11 @@ REFERENCE = (0.35, 0.10, 0.06)
 
 
 def reference_ladder(tiers=("x4", "x3", "x2", "q2", "q1.5", "x1.5", "q1", "x1"),
-                     versions=(3, 4)) -> list[dict]:
-    """The reference case's bracket per tier and physics version from the tier records
-    (3-D tiers on the paper's corner lattice, quarter tiers on the axis-centred one),
-    beside the paper's 12.25 +- 0.25 m/s at 2.6 mm; tiers without runs are left out."""
+                     versions=(3, 4, 5)) -> list[dict]:
+    """The reference case's bracket per tier and physics version from its records
+    (:func:`version_records`; 3-D tiers on the paper's corner lattice, quarter tiers on the
+    axis-centred one), beside the paper's 12.25 +- 0.25 m/s at 2.6 mm; tiers without runs
+    are left out."""
     from .published import published_brackets
     from .records import lattice_bracket, lattice_records
     from .tiers import PAPER_SPACING_MM, TIERS, tier_geometry, tier_scenario
@@ -230,7 +261,7 @@ def reference_ladder(tiers=("x4", "x3", "x2", "q2", "q1.5", "x1.5", "q1", "x1"),
     for t in tiers:
         anchor = tier_scenario(Scenario(*REFERENCE, 1.0), t).anchor
         for v in versions:
-            recs = load_records(t, None, v)
+            recs = version_records(t, v)
             n = len(lattice_records(recs, REFERENCE, anchor=anchor))
             if not n:
                 continue
