@@ -28,9 +28,9 @@ from pathlib import Path
 CHILD = r"""
 import json, re, sys
 import numba, numpy as np
-from porosph import equations, integrator
+from porosph.sph import equations, integrator
 from porosph.replication import Scenario, scene_of
-from porosph.solver import solver_for as integrator_for
+from porosph.solvers.contract import solver_for as integrator_for
 
 # the first lines of the pair loop (equations.rates_half) on purpose, without the physics
 @numba.njit(parallel=True, fastmath=True)

@@ -16,11 +16,11 @@ import time
 
 import numpy as np
 
-from porosph.gpu import GpuIntegrator, cuda_module
-from porosph.integrator import Integrator
+from porosph.solvers.gpu import GpuIntegrator, cuda_module
+from porosph.sph.integrator import Integrator
 from porosph.physics import frozen_material, frozen_settings
 from porosph.scenes import block, collision
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 
 
 def rate(cls, k: int, steps: int) -> tuple[int, float]:

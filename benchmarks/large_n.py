@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from porosph import physics
-from porosph.integrator import Integrator
+from porosph.sph.integrator import Integrator
 from porosph.scenes import block
 from step_profile import append_results, collision_solver, profile, report
 

@@ -38,7 +38,7 @@ def cube(edge: int, dx: float):
 
 def porosph_rate(edge: int, steps: int, threads: int) -> float:
     import numba
-    from porosph.integrator import Integrator
+    from porosph.sph.integrator import Integrator
     from porosph.scenes import block
     numba.set_num_threads(threads)
     P = block((edge, edge, edge), 0.01, 0.35)

@@ -1,4 +1,4 @@
-"""Stability stress grid: phi x v x R_p at a coarse spacing (see porosph.stability).
+"""Stability stress grid: phi x v x R_p at a coarse spacing (see porosph.analysis.stability).
 
 Writes data/stability/grid.json (atomically) and prints one line per run.
 
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from porosph import io
 from porosph.physics import frozen_material, frozen_settings
-from porosph.stability import TOLERANCES, grid
+from porosph.analysis.stability import TOLERANCES, grid
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "stability"
 

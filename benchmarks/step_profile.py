@@ -3,7 +3,7 @@ pair loop, EOS/yield commit, kicks and drifts.
 
 Runs the reference collision 10cm-6cm-35 % at 12.5 m/s at one tier for a number of steps
 after contact (the bodies start touching: every step is a collision step) and prints the
-share of each part of :meth:`porosph.integrator.Integrator.step`, the rebuild interval and
+share of each part of :meth:`porosph.sph.integrator.Integrator.step`, the rebuild interval and
 the particle-updates per second of the pair loop alone and of the whole step.  Shares are
 meaningful on a busy machine too; absolute rates only on a quiet one.
 
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numba
 
-from porosph import correction, equations, integrator, physics, symmetry
+from porosph.sph import correction, equations, integrator; from porosph import physics; from porosph.solvers import symmetry
 from porosph.replication import Scenario, scene_of, tier_geometry
-from porosph.solver import solver_class
+from porosph.solvers.contract import solver_class
 
 #: the parts of a step that profile() times (module attributes step() looks up per call)
 _MODULE_PARTS = ((integrator, ("_kick", "_drift", "_predict", "_commit", "_project")),

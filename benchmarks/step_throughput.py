@@ -15,9 +15,9 @@ import argparse
 import numba
 import numpy as np
 
-from porosph.integrator import Integrator
+from porosph.sph.integrator import Integrator
 from porosph.scenes import block, collision
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 from timing import best_rate
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numba
 
 from porosph.scenes import collision
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 
 
 def wall(scene, t_end):

@@ -1,5 +1,5 @@
 """What individual (power-of-two) time steps could gain: the reference collision's particle
-limits binned every few steps (porosph.timestep_bins).
+limits binned every few steps (porosph.analysis.timestep_bins).
 
 Runs 10cm-6cm-35 % at ``--v`` m/s (bodies touching at t = 0) under the pipeline's physics
 version at one tier to ``--t-end`` and, every ``--every`` steps, records the work fraction
@@ -21,9 +21,9 @@ import numba
 from tqdm import tqdm
 
 from porosph import io, physics
-from porosph import timestep_bins as tb
+from porosph.analysis import timestep_bins as tb
 from porosph.replication import Scenario, scene_of
-from porosph.solver import solver_for
+from porosph.solvers.contract import solver_for
 
 
 def main():

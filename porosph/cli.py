@@ -28,9 +28,9 @@ def _add_run(sub):
     p.add_argument("--anchor", default="corner",
                    help="corner (paper's counts) | centred (mirror-symmetric) (default corner)")
     p.add_argument("--geometry", default="3d",
-                   help="3d | axisym (rings in (r, z), porosph.axisym; default 3d)")
+                   help="3d | axisym (rings in (r, z), porosph.solvers.axisym; default 3d)")
     p.add_argument("--device", default="cpu",
-                   help="cpu | gpu (3-D pair loop on a CUDA GPU, porosph.gpu; default cpu)")
+                   help="cpu | gpu (3-D pair loop on a CUDA GPU, porosph.solvers.gpu; default cpu)")
     p.add_argument("--rotate-target", type=float, default=0.0, metavar="DEG",
                    help="rotate the target's lattice about the y axis, across the collision "
                         "axis [deg] (default 0)")
@@ -43,7 +43,7 @@ def _add_run(sub):
                    help="run to --t-end even after fragmentation (m1 < m_t)")
     p.add_argument("--early-stop", action="store_true",
                    help="stop a growth run once decided (quiet and no crack opening; see "
-                        "porosph.simulation.DecisionRule)")
+                        "porosph.run.simulation.DecisionRule)")
     p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
                    help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
     p.add_argument("--out", type=_directory, default=None,
@@ -113,9 +113,9 @@ def _check_run_args(args):
     """Every option of ``run`` checked before any work (one line naming it, exit 2)."""
     from . import checks
     from .scenes import validate_collision
-    from .naming import record_stem
-    from .simulation import check_run_options
-    from .solver import solver_class
+    from .run.naming import record_stem
+    from .run.simulation import check_run_options
+    from .solvers.contract import solver_class
     from .scenes import MAX_PARTICLES, estimated_particles
     check_radii_cm(args.rt, args.rp)
     checks.positive("--spacing-mm", args.spacing_mm, "mm")
@@ -152,7 +152,7 @@ def _check_run_args(args):
     except ValueError as e:
         raise ValueError(f"--device {args.device}: {e}") from None
     if args.device == "gpu":
-        from .gpu import cuda_module
+        from .solvers.gpu import cuda_module
         try:
             cuda_module()
         except RuntimeError as e:
@@ -166,9 +166,9 @@ def _check_run_args(args):
 
 def cmd_run(args) -> int:
     from . import io
-    from .integrator import set_threads
+    from .sph.integrator import set_threads
     from .scenes import collision
-    from .simulation import dry_record, record_stem, run_collision
+    from .run.simulation import dry_record, record_stem, run_collision
 
     from .physics import frozen_material
     settings = _settings(args)
@@ -433,7 +433,7 @@ def cmd_bisect(args) -> int:
 
 
 def cmd_book(args) -> int:
-    from . import book
+    from .report import book
     html = book.run_all()
     print(f"porosph book: built {html / 'index.html'}")
     return 0

@@ -20,10 +20,10 @@ import math
 import numpy as np
 
 from . import checks
-from .diagnostics import e_diss_max
-from .kernels import SUPPORT
+from .sph.diagnostics import e_diss_max
+from .sph.kernels import SUPPORT
 from .material import RHO_S, bulk_modulus, check_filling_factor
-from .particles import PROJECTILE, TARGET, Particles
+from .sph.particles import PROJECTILE, TARGET, Particles
 
 LATTICES = ("cubic", "hcp")
 GEOMETRIES = ("3d", "axisym", "quarter")
@@ -201,8 +201,8 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     The projectile starts just outside kernel reach: the axial gap between the two lattices
     is the kernel support 2h plus 1 % of a spacing, so no pair interacts at t = 0.
     ``geometry='axisym'``: rings in the (r, z) half-plane (:func:`ring_section`, ring
-    masses; for porosph.axisym), only the cubic lattice, unrotated.  ``'quarter'``: the
-    quarter x > 0, y > 0 of the mirror-symmetric centred lattice (porosph.symmetry); m_t
+    masses; for porosph.solvers.axisym), only the cubic lattice, unrotated.  ``'quarter'``: the
+    quarter x > 0, y > 0 of the mirror-symmetric centred lattice (porosph.solvers.symmetry); m_t
     and m_p are the full bodies' masses, n_t and n_p the simulated particles."""
     checks.number("v", v, 0.0, V_MAX, lo_open=True, unit="collision speed, m/s")
     validate_collision(R_t, R_p, phi, v, spacing)
@@ -233,7 +233,7 @@ def collision(R_t: float, R_p: float, phi: float, v: float, spacing: float,
     gap = SUPPORT * h + 0.01 * spacing
     shift = xt[:, 2].min() - xp[:, 2].max() - gap
     xp = xp + np.array([0.0, 0.0, shift])
-    if geometry == "quarter":  # simulate x > 0, y > 0 only (porosph.symmetry)
+    if geometry == "quarter":  # simulate x > 0, y > 0 only (porosph.solvers.symmetry)
         xt = xt[(xt[:, 0] > 0) & (xt[:, 1] > 0)]
         xp = xp[(xp[:, 0] > 0) & (xp[:, 1] > 0)]
     x = np.concatenate([xt, xp])

@@ -7,7 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from numbers import Real
 
-from .kernels import kernel_id
+#: the SPH kernels a setting may name (porosph.sph.kernels implements them)
+KERNEL_NAMES = ("cubic", "wendland")
 
 AV_SOUND = ("longitudinal", "bulk")
 
@@ -43,7 +44,8 @@ class NumericalSettings:
     av_sound: str = "longitudinal"
 
     def __post_init__(self):
-        kernel_id(self.kernel)
+        if self.kernel not in KERNEL_NAMES:
+            raise ValueError(f"kernel={self.kernel!r} is unknown; valid: {sorted(KERNEL_NAMES)}")
         if not isinstance(self.gradient_correction, bool):
             raise ValueError(f"gradient_correction={self.gradient_correction!r} must be "
                              "True or False")

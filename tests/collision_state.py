@@ -1,6 +1,6 @@
 """Shared test state: a short 3-D collision advanced well into contact."""
-from porosph import diagnostics as dg
-from porosph.integrator import Integrator
+from porosph.sph import diagnostics as dg
+from porosph.sph.integrator import Integrator
 from porosph.scenes import collision
 
 

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from porosph import diagnostics as dg
-from porosph.axisym import AxisymIntegrator
+from porosph.sph import diagnostics as dg
+from porosph.solvers.axisym import AxisymIntegrator
 from porosph.material import (RHO_S, SHEAR_TO_BULK, bulk_modulus, compressive_strength)
-from porosph.particles import Particles
+from porosph.sph.particles import Particles
 from porosph.scenes import collision, ring_section
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 from wave_front import front_speed
 
 

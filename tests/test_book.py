@@ -8,7 +8,7 @@ pytest.importorskip("jupyter_book")
 
 
 def test_book_builds_with_figures(tmp_path):
-    from porosph import book
+    from porosph.report import book
     tmp_book = tmp_path / "book"
     shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
     names = book.chapters(tmp_book)
@@ -26,7 +26,7 @@ def test_book_builds_with_figures(tmp_path):
 
 def test_committed_chapters_are_executed():
     import nbformat
-    from porosph import book
+    from porosph.report import book
     for name in book.chapters():
         nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
         code = [c for c in nb.cells if c.cell_type == "code"]
@@ -39,7 +39,7 @@ def test_book_numbers_match_the_committed_records():
     """Every chapter's book stamp equals what compare() computes now from the committed
     records: the book never shows numbers the records do not support."""
     import nbformat
-    from porosph import book
+    from porosph.report import book
     from porosph import replication as rp
     stamps = 0
     for name in book.chapters():
@@ -48,16 +48,16 @@ def test_book_numbers_match_the_committed_records():
             res = rp.compare(shown["tier"], physics_version=shown["physics_version"])
             keys = {(c["phi"], c["R_t_cm"], c["R_p_cm"]) for c in shown["configs"]}
             conf = [c for c in res["configs"] if (c["phi"], c["R_t_cm"], c["R_p_cm"]) in keys]
-            assert rp.book_summary(res, conf) == shown, name
+            assert book.book_summary(res, conf) == shown, name
             stamps += 1
     assert stamps >= 1
 
 
 def test_verdict_page_matches_the_committed_records():
-    """The verdict chapter's table equals what porosph.verdict computes from the records."""
+    """The verdict chapter's table equals what porosph.report.verdict computes from the records."""
     import nbformat
-    from porosph import book
-    from porosph import verdict as vd
+    from porosph.report import book
+    from porosph.report import verdict as vd
     nb = nbformat.read(book.BOOK / "chapters" / "verdict.ipynb", as_version=4)
     shown = book.stamps(nb, "verdict")
     assert shown, "the verdict page records no verdict stamp"
@@ -68,7 +68,7 @@ def test_verdict_page_matches_the_committed_records():
 
 def test_pages_hide_code_and_parameters():
     import nbformat
-    from porosph import book
+    from porosph.report import book
     for name in book.chapters():
         nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
         for c in nb.cells:
@@ -81,7 +81,7 @@ def test_pages_show_each_caption_once_and_no_myst_comment_cuts_a_sentence():
     """A caption is Markdown output only (never also a raw string value), and no Markdown
     line begins with '%' (MyST reads it as a comment and drops the line)."""
     import nbformat
-    from porosph import book
+    from porosph.report import book
     for name in book.chapters():
         nb = nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
         for c in nb.cells:
@@ -98,8 +98,8 @@ def test_pages_show_each_caption_once_and_no_myst_comment_cuts_a_sentence():
 def test_front_page_headline_matches_the_committed_records():
     """The three headline lines on the front page are the verdict's, recomputed from the
     records (porosph book rewrites them; run it after the records change)."""
-    from porosph import book
-    from porosph import verdict as vd
+    from porosph.report import book
+    from porosph.report import verdict as vd
     text = (book.BOOK / "intro.md").read_text()
     lines = vd.headline(vd.claims())
     assert len(lines) == 3
@@ -111,7 +111,7 @@ def test_front_page_headline_matches_the_committed_records():
 def test_a_chapter_re_executed_on_unchanged_records_is_the_committed_file(tmp_path):
     """Executing a chapter again rewrites it byte for byte (no clocks, absolute paths,
     object addresses or random table ids), so a rebuild leaves the checkout clean."""
-    from porosph import book
+    from porosph.report import book
     out = book.execute("verdict", out_dir=tmp_path)
     committed = book.BOOK / "chapters" / "verdict.ipynb"
     assert out.read_bytes() == committed.read_bytes()
@@ -119,7 +119,7 @@ def test_a_chapter_re_executed_on_unchanged_records_is_the_committed_file(tmp_pa
 
 def test_verdict_rules():
     from porosph import replication as rp
-    from porosph import verdict as vd
+    from porosph.report import verdict as vd
     paper = rp.Bracket(12.0, 12.5)
     assert vd.threshold_verdict(rp.Bracket(11.0, 12.1), paper) == vd.REPRODUCED
     assert vd.threshold_verdict(rp.Bracket(10.0, 11.0), paper) == vd.PARTLY  # 10.5 vs 12.25
@@ -141,7 +141,7 @@ def test_built_book_shows_its_figures_in_a_browser(tmp_path):
     import matplotlib.image as mpimg
     import numpy as np
 
-    from porosph import book
+    from porosph.report import book
     tmp_book = tmp_path / "book"
     shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
     html = book.build(tmp_book)
@@ -167,7 +167,7 @@ def test_timestep_page_matches_the_committed_records():
     import json
 
     import nbformat
-    from porosph import book
+    from porosph.report import book
     from porosph.replication import timestep as ts
     nb = nbformat.read(book.BOOK / "chapters" / "timestep.ipynb", as_version=4)
     shown = book.stamps(nb, "timestep")

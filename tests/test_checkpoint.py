@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from porosph.scenes import collision
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 
 
 def _scene():
@@ -37,7 +37,7 @@ def test_checkpoint_resumes_under_another_cell_ordering():
     """A checkpoint written with one cell ordering continues under the other: the state is
     re-sorted with it (the same particles, positions and rates), and the next step agrees
     with the uninterrupted one to round-off."""
-    from porosph.integrator import Integrator
+    from porosph.sph.integrator import Integrator
     sc = _scene()
     a = Integrator(sc.particles, sc.spacing)
     for _ in range(30):
@@ -119,7 +119,7 @@ def test_signal_stops_a_checkpointed_run_between_steps(tmp_path, monkeypatch):
     import os
     import signal
 
-    from porosph import simulation as sim
+    from porosph.run import simulation as sim
 
     kw = dict(t_end=0.004, check_interval=0.001, progress=False, early_stop=False)
     full = run_collision(_scene(), **kw)

@@ -75,7 +75,7 @@ def test_interrupted_run_exits_with_the_signal_code(monkeypatch, capsys):
     """A checkpointed run stopped by SIGTERM: one line saying where it stopped, exit 143."""
     import signal
 
-    from porosph import simulation
+    from porosph.run import simulation
 
     def interrupted(*a, **k):
         raise simulation.RunInterrupted("X stopped by signal 15; its checkpoint c continues it",

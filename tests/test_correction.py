@@ -5,11 +5,11 @@ budget closes, the P wave keeps its speed; the quarter solver agrees with the fu
 import numpy as np
 import pytest
 
-from porosph import diagnostics as dg
-from porosph.integrator import Integrator
+from porosph.sph import diagnostics as dg
+from porosph.sph.integrator import Integrator
 from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.physics import frozen_material, frozen_settings
-from porosph import verification as vf
+from porosph.analysis import verification as vf
 from porosph.scenes import block, collision
 from collision_state import advanced_collision
 from wave_front import front_speed
@@ -85,7 +85,7 @@ def test_v3_p_wave_speed():
 
 
 def test_v3_quarter_matches_full_and_half_matches_full_list():
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     kw = dict(t_end=0.004, progress=False, material=frozen_material(3))
     full = run_collision(collision(0.02, 0.012, 0.35, 8.0, 0.004, anchor="centred"), V3, **kw)
     quarter = run_collision(collision(0.02, 0.012, 0.35, 8.0, 0.004, anchor="centred",
@@ -116,6 +116,6 @@ def test_v3_sigma_held_below_phi1():
 
 def test_axisym_refuses_the_correction():
     sc = collision(0.02, 0.012, 0.35, 8.0, 0.004, geometry="axisym")
-    from porosph.axisym import AxisymIntegrator
+    from porosph.solvers.axisym import AxisymIntegrator
     with pytest.raises(ValueError, match="gradient_correction"):
         AxisymIntegrator(sc.particles, sc.spacing, V3)

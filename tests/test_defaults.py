@@ -6,7 +6,7 @@ from porosph import physics
 from porosph.physics import default_version, frozen_material, frozen_settings
 from porosph.scenes import collision
 from porosph.settings import NumericalSettings
-from porosph.solver import solver_class
+from porosph.solvers.contract import solver_class
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +30,7 @@ def test_the_3d_default_is_the_pipeline_version_and_differs_from_v2():
 
 
 def test_run_collision_records_the_version_it_ran(scene):
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     r = run_collision(scene, t_end=0.0005, progress=False)
     v = physics.PHYSICS_VERSION
     assert r["physics_version"] == v
@@ -42,7 +42,7 @@ def test_run_collision_records_the_version_it_ran(scene):
 
 
 def test_stress_run_records_the_version():
-    from porosph.stability import stress_run
+    from porosph.analysis.stability import stress_run
     out = stress_run(0.35, 1.0, 0.015, R_t=0.03, spacing=0.01, t_end=0.0003)
     assert out["physics_version"] == physics.PHYSICS_VERSION
 

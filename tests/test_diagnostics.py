@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from porosph import diagnostics as dg
-from porosph.particles import Particles
+from porosph.sph import diagnostics as dg
+from porosph.sph.particles import Particles
 
 
 def test_fof_and_masses():

@@ -12,7 +12,7 @@ import pytest
 from porosph import io
 from porosph import replication as rp
 from porosph.cli import main
-from porosph.integrator import NumericalSettings
+from porosph.sph.integrator import NumericalSettings
 from porosph.material import MaterialVariant
 from porosph.scenes import collision
 
@@ -118,7 +118,7 @@ def test_scene_and_settings_checks():
         collision(0.10, 0.06, 0.35, None, 0.0104)
     with pytest.raises(ValueError, match="rho_s"):
         collision(0.10, 0.06, 0.35, 5.0, 0.0104, rho_s=-1)
-    from porosph.integrator import Integrator
+    from porosph.sph.integrator import Integrator
     scene = collision(0.03, 0.015, 0.35, 5.0, 0.005)
     for kw, word in ((dict(spacing=-0.01), "spacing"), (dict(spacing=0.005, rho_s=-1), "rho_s")):
         with pytest.raises(ValueError, match=word):
@@ -169,15 +169,15 @@ def test_a_record_under_another_name_does_not_block_its_scenario(tmp_path, monke
     def fake(scene, settings, **kw):
         ran.append(scene)
         return dict(_good_record(sc), stop_reason="decided")
-    monkeypatch.setattr("porosph.simulation.run_collision", fake)
+    monkeypatch.setattr("porosph.run.simulation.run_collision", fake)
     out = rp.run_scenario(sc, "x4", root=tmp_path)
     assert ran and out["scenario"]["v"] == 12.0
 
 
 @pytest.mark.parametrize("damage", ["next_check", "clock"])
 def test_damaged_checkpoint_state_is_refused(damage, tmp_path):
-    from porosph.checkpoint import load_checkpoint, save_checkpoint_file
-    from porosph.integrator import Integrator
+    from porosph.run.checkpoint import load_checkpoint, save_checkpoint_file
+    from porosph.sph.integrator import Integrator
     from porosph.physics import frozen_settings
     scene = collision(0.03, 0.015, 0.35, 5.0, 0.005)
     integ = Integrator(scene.particles, scene.spacing, frozen_settings())
@@ -201,7 +201,7 @@ def test_checkpoint_debris_goes_and_the_progress_bar_stops_at_its_end(tmp_path, 
     """A killed checkpoint write leaves .<name>.npz.<random>.part: gone at the next start;
     a run that stops at t_end never pushes its bar past the total (TqdmWarning)."""
     from porosph.physics import frozen_settings
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     ck = tmp_path / "run.npz"
     debris = tmp_path / ".run.npz.k3j2.part"
     debris.write_bytes(b"half a checkpoint")
@@ -223,8 +223,8 @@ def test_checkpoint_debris_goes_and_the_progress_bar_stops_at_its_end(tmp_path, 
     lambda root: rp.run_scenario(rp.Scenario(0.35, 0.10, 0.06, 12.5), "x4", root=5),
     lambda root: rp.sweep(["x"], "x4", root=root),
     lambda root: rp.Scenario(0.35, 0.10, 0.06, None),
-    lambda root: __import__("porosph.simulation").simulation.run_collision("x"),
-    lambda root: __import__("porosph.integrator").integrator.Integrator("x", 0.01),
+    lambda root: __import__("porosph.run.simulation").run.simulation.run_collision("x"),
+    lambda root: __import__("porosph.sph.integrator").sph.integrator.Integrator("x", 0.01),
 ], ids=["scenario str", "threads str", "root int", "sweep of str", "v None",
         "run_collision str", "Integrator str"])
 def test_wrong_types_are_named_not_attribute_errors(call, tmp_path):

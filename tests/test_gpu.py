@@ -1,4 +1,4 @@
-"""The GPU backend (porosph.gpu) against the CPU path, in numba's CUDA simulator.
+"""The GPU backend (porosph.solvers.gpu) against the CPU path, in numba's CUDA simulator.
 
 The simulator runs every device thread as Python (NUMBA_ENABLE_CUDASIM=1 with
 NUMBA_DISABLE_JIT=1), so it checks the backend's plumbing -- uploads, the one-thread-per-
@@ -13,7 +13,7 @@ import textwrap
 
 import pytest
 
-from porosph.solver import check_device, solver_class
+from porosph.solvers.contract import check_device, solver_class
 
 pytest.importorskip("numba.cuda")
 
@@ -21,10 +21,10 @@ SCRIPT = textwrap.dedent('''
     import copy, json
     import numpy as np
     from porosph import physics, scenes
-    from porosph import diagnostics as dg
-    from porosph.gpu import GpuIntegrator
-    from porosph.integrator import Integrator
-    from porosph.kernels import SUPPORT
+    from porosph.sph import diagnostics as dg
+    from porosph.solvers.gpu import GpuIntegrator
+    from porosph.sph.integrator import Integrator
+    from porosph.sph.kernels import SUPPORT
 
     sc = scenes.collision(0.02, 0.015, 0.35, 10.0, 0.005)
     P = sc.particles

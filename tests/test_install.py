@@ -117,7 +117,7 @@ def test_installed_cli_and_api_run_outside_the_checkout(installed, tmp_path):
     assert out.returncode == 0, out.stderr[-2000:]
     assert re.search(r"\d+/\d+", out.stdout)
     api = ("from porosph import replication as rp; from porosph.scenes import collision; "
-           "from porosph.simulation import run_collision; import porosph; "
+           "from porosph.run.simulation import run_collision; import porosph; "
            "print(len(rp.published_runs()), float(porosph.compressive_strength(0.35)))")
     out = _run(installed, [str(bin_ / "python"), "-c", api], tmp_path)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from porosph.kernels import CUBIC_SPLINE, WENDLAND_C2, grad_factor, w
+from porosph.sph.kernels import CUBIC_SPLINE, WENDLAND_C2, grad_factor, w
 
 
 @pytest.mark.parametrize("kind", [CUBIC_SPLINE, WENDLAND_C2])

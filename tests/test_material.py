@@ -144,7 +144,7 @@ def test_check_filling_factor_message():
 def test_strengths_figure_draws_the_three_strengths():
     import matplotlib
     matplotlib.use("Agg")
-    from porosph.plotting import strengths_figure
+    from porosph.report.plotting import strengths_figure
     fig = strengths_figure()
     ax = fig.axes[0]
     assert len(ax.lines) == 3 and len(ax.collections) == 2

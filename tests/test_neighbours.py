@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from porosph.neighbours import (CURVES, VerletList, build_list, cell_index, cell_key,
+from porosph.sph.neighbours import (CURVES, VerletList, build_list, cell_index, cell_key,
                                  cell_order, max_displacement)
 
 
@@ -91,7 +91,7 @@ def test_unknown_curve_is_refused():
 def test_chunk_reach_covers_every_row_a_chunk_writes():
     """A chunk of the half-list pair loop writes its own rows and their neighbours: all of
     them lie in [bounds[t], reach[t]), and reach is the smallest such end."""
-    from porosph.equations import chunk_bounds, chunk_reach
+    from porosph.sph.equations import chunk_bounds, chunk_reach
     rng = np.random.default_rng(11)
     x = rng.uniform(0, 1, (3000, 3))
     nl = VerletList(0.12, 0.1, half=True)
@@ -108,7 +108,7 @@ def test_chunk_reach_covers_every_row_a_chunk_writes():
 
 
 def test_pairs_touching_drops_only_pairs_of_unmarked_particles():
-    from porosph.neighbours import pairs_touching
+    from porosph.sph.neighbours import pairs_touching
     rng = np.random.default_rng(3)
     x = rng.random((400, 3))
     order, keys, dims = cell_order(x, 0.15)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from porosph.scenes import collision
-from porosph.simulation import run_collision
+from porosph.run.simulation import run_collision
 
 
 @pytest.mark.slow
@@ -70,7 +70,7 @@ def test_early_stop_gives_the_full_run_outcome_sooner():
 
 
 def test_decision_rule_validates_its_parameters():
-    from porosph.simulation import DecisionRule
+    from porosph.run.simulation import DecisionRule
     with pytest.raises(ValueError, match="tight_link"):
         DecisionRule(tight_link=3.0)
     r = DecisionRule()
@@ -83,7 +83,7 @@ def test_internal_energy_rule_ignores_ejecta_but_not_a_linked_piece():
     ejecta's 1e-4 E_init, so the rule in use never decides; the internal-energy rule
     subtracts the bodies' bulk motion and decides.  A piece still linked to the body
     moves inside it (no bulk motion): neither rule decides.  No E_bulk: undecidable."""
-    from porosph.simulation import DecisionRule
+    from porosph.run.simulation import DecisionRule
     t = [0.01 * k for k in range(1, 31)]
     inside = [10 ** (-1 - 0.3 * k) for k in range(30)]
     ejecta = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
@@ -104,7 +104,7 @@ def test_decision_from_history_matches_the_rule():
     """The after-the-fact decision used for validation: quiet for `hold` seconds, never
     after fragmentation; a kinetic-energy plateau above the threshold (a drifting piece)
     is never decided."""
-    from porosph.simulation import DecisionRule
+    from porosph.run.simulation import DecisionRule
     t = [0.01 * k for k in range(1, 31)]
     settled = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
                    E_kin_cm=[10 ** (-1 - 0.3 * k) for k in range(30)])

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from porosph import diagnostics as dg
-from porosph.equations import velocity_gradient
-from porosph.integrator import Integrator, NumericalSettings
+from porosph.sph import diagnostics as dg
+from porosph.sph.equations import velocity_gradient
+from porosph.sph.integrator import Integrator, NumericalSettings
 from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.scenes import block, collision
 from collision_state import advanced_collision

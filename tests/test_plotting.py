@@ -5,7 +5,7 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 
-from porosph.plotting import settling_figure  # noqa: E402
+from porosph.report.plotting import settling_figure  # noqa: E402
 
 
 def test_settling_figure_scales_by_e_init_and_marks_outcomes():
@@ -38,7 +38,7 @@ def test_settling_figure_draws_an_unfinished_run_without_an_outcome():
 
 
 def _rec(v, growth, e_diss, R_p=0.06):
-    from porosph import diagnostics as dg
+    from porosph.sph import diagnostics as dg
     m_t, m_p = dg.sphere_mass(0.10, 0.35), dg.sphere_mass(R_p, 0.35)
     return dict(name=f"r{v}", scenario=dict(phi=0.35, R_t=0.10, R_p=R_p, v=v), growth=growth,
                 neutral=False, m1=m_t, m_t=m_t, m_p=m_p, E_diss=e_diss, E_init=1.0,
@@ -46,7 +46,7 @@ def _rec(v, growth, e_diss, R_p=0.06):
 
 
 def test_energy_fraction_figure_draws_every_tier_with_its_marker():
-    from porosph.plotting import TIER_MARKERS, energy_fraction_figure
+    from porosph.report.plotting import TIER_MARKERS, energy_fraction_figure
     base = [dict(growth=_rec(10.0, True, 0.5), fragmentation=_rec(12.0, False, 0.4))]
     x2 = dict(tier="x2", spacing_mm=5.2, physics_version=3,
               pairs=[dict(growth=_rec(11.0, True, 0.6), fragmentation=None)])
@@ -62,7 +62,7 @@ def test_energy_fraction_figure_draws_every_tier_with_its_marker():
 
 
 def test_outcome_map_draws_the_paper_and_each_tier():
-    from porosph.plotting import TIER_MARKERS, outcome_map_figure
+    from porosph.report.plotting import TIER_MARKERS, outcome_map_figure
     row = dict(phi=0.35, v_ms=12.0, published=False, published_neutral=False, ours=True,
                ours_neutral=False)
     fine = dict(row, ours=False)
@@ -78,7 +78,7 @@ def test_outcome_map_draws_the_paper_and_each_tier():
 
 
 def test_captions_are_numbered_and_name_every_tier(capsys):
-    from porosph.book import Figures, tiers_text
+    from porosph.report.book import Figures, tiers_text
     figs = Figures()
     summary = dict(tier="x4", spacing_mm=10.4, physics_version=3)
     series = [dict(tier="x2", spacing_mm=5.2, physics_version=3, configs=[{}, {}], runs=9),
@@ -97,7 +97,7 @@ def test_a_caption_is_shown_once_and_a_table_id_is_stable():
     import pandas as pd
     from IPython.core.interactiveshell import InteractiveShell
 
-    from porosph.book import Figures, table
+    from porosph.report.book import Figures, table
     shell = InteractiveShell.instance()
     fmt = shell.display_formatter.format(Figures().caption("x"))
     assert fmt == ({}, {})  # _ipython_display_ handled it: no text/plain repr
@@ -107,7 +107,7 @@ def test_a_caption_is_shown_once_and_a_table_id_is_stable():
 
 
 def test_tables_use_words_units_symbols_and_readable_numbers():
-    from porosph.book import cell, header, table
+    from porosph.report.book import cell, header, table
     assert header("wall_run_median_s") == "wall run median (s)"
     assert header("spacing_mm") == "spacing (mm)"
     assert header("v_th") == "v_th (m/s)" and header("phi") == "φ"
@@ -124,7 +124,7 @@ def test_tables_use_words_units_symbols_and_readable_numbers():
 def test_timestep_figure_has_one_panel_per_family():
     import matplotlib
     matplotlib.use("Agg")
-    from porosph.plotting import timestep_figure
+    from porosph.report.plotting import timestep_figure
     rows = [dict(family=f"f{k}", rule=rule, cfl=c, v_grow=10.0 + k, v_frag=10.5 + k,
                  v_th=10.25 + k, err=0.25, bracket="bracket", frozen_as=[5] if c == 0.2 else [])
             for k in range(5) for rule in ("paper", "radial") for c in (0.2, 0.3)]

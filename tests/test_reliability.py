@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from porosph import diagnostics as dg
+from porosph.sph import diagnostics as dg
 from porosph import io
 from porosph import replication as rp
 from porosph.cli import main
 from porosph.scenes import collision
-from porosph.simulation import checkpoint_lock, run_collision
+from porosph.run.simulation import checkpoint_lock, run_collision
 
 
 def _scene():
@@ -221,7 +221,7 @@ def test_wall_limited_run_carries_no_outcome():
 
 
 def test_time_step_bounded_by_the_approach_speed():
-    from porosph.integrator import Integrator, NumericalSettings
+    from porosph.sph.integrator import Integrator, NumericalSettings
     sc = collision(0.04, 0.02, 0.15, 30.0, 0.008)
     plain = Integrator(sc.particles, sc.spacing, NumericalSettings())  # no bound (v2's)
     bounded = Integrator(collision(0.04, 0.02, 0.15, 30.0, 0.008).particles, sc.spacing,
@@ -237,7 +237,7 @@ def test_time_step_bounded_by_the_approach_speed():
 
 def test_limiting_particle_keeps_its_identity_through_a_rebuild():
     """dt_limit's index follows its particle when a rebuild re-sorts the arrays."""
-    from porosph.integrator import Integrator
+    from porosph.sph.integrator import Integrator
     sc = collision(0.04, 0.02, 0.15, 5.0, 0.008)
     it = Integrator(sc.particles, sc.spacing)
     it.step()

@@ -8,9 +8,9 @@ pytest.importorskip("pyvista")
 def test_snapshot_renders_a_coloured_cut_view(tmp_path):
     import matplotlib.image as mpimg
     from porosph import io
-    from porosph.render import render_snapshot
+    from porosph.report.render import render_snapshot
     from porosph.scenes import collision
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     path = tmp_path / "s.h5"
     run_collision(collision(0.04, 0.02, 0.35, 5.0, 0.008), t_end=0.004, snapshot_path=path,
                   snapshot_interval=0.002, progress=False)
@@ -30,9 +30,9 @@ def test_panels_share_one_scale(tmp_path):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.image as mpimg
-    from porosph.render import render_snapshot, snapshot_extent
+    from porosph.report.render import render_snapshot, snapshot_extent
     from porosph.scenes import collision
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     paths = []
     for R in (0.06, 0.03):
         p = tmp_path / f"s{R}.h5"
@@ -56,9 +56,9 @@ def test_initial_inset_shows_the_start_at_a_third_of_the_scale(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from porosph import io
-    from porosph.render import initial_inset
+    from porosph.report.render import initial_inset
     from porosph.scenes import collision
-    from porosph.simulation import run_collision
+    from porosph.run.simulation import run_collision
     p = tmp_path / "s.h5"
     run_collision(collision(0.04, 0.02, 0.35, 1.0, 0.008), t_end=0.002, snapshot_path=p,
                   progress=False)

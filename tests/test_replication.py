@@ -251,7 +251,7 @@ def _fake_record(root, sc, growth, e_kin, m1_end, frag_at=None):
 
 
 def test_early_stop_validation_flags_a_false_decision(tmp_path):
-    from porosph.simulation import DecisionRule
+    from porosph.run.simulation import DecisionRule
     a, b, c = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (5.0, 11.0, 30.0))
     _fake_record(tmp_path, a, True, 1e-7, 2.0)        # settled growth: decided
     _fake_record(tmp_path, c, False, 1e-2, 0.5, 5)    # fast fragmentation: never quiet
@@ -270,7 +270,7 @@ def test_complete_replay_reads_early_stopped_runs_that_fragmented(tmp_path):
     run stopped at a growth decision stays out of both (its history ends there)."""
     import json
 
-    from porosph.simulation import DecisionRule
+    from porosph.run.simulation import DecisionRule
     a, b = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (11.0, 5.0))
     _fake_record(tmp_path, a, False, 1e-4, 0.9, 30)   # quiet at 1e-4, cracks at 0.3 s
     _fake_record(tmp_path, b, True, 1e-7, 2.0)

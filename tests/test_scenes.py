@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from porosph.kernels import SUPPORT
+from porosph.sph.kernels import SUPPORT
 from porosph.scenes import collision, lattice_sphere
 
 

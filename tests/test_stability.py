@@ -3,7 +3,7 @@ which also reports where the scheme fails, e.g. phi = 0.13 at 30 m/s, Mach ~ 10:
 benchmarks/stability_grid.py and the performance chapter)."""
 import pytest
 
-from porosph.stability import TOLERANCES, stress_run
+from porosph.analysis.stability import TOLERANCES, stress_run
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -24,8 +24,8 @@ def test_artificial_stress_tensor_acts_only_along_tension():
     """R = -eps sum_k max(lambda_k, 0) e_k e_k^T (Gray, Monaghan & Swift 2001): a rotated
     state with one tensile principal stress gives R along that direction only."""
     import numpy as np
-    from porosph import artificial_stress as ast
-    from porosph import equations as eq
+    from porosph.sph import artificial_stress as ast
+    from porosph.sph import equations as eq
     rng = np.random.default_rng(3)
     q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
     lam = np.array([2.0, -1.0, -3.0])  # tau = sigma / rho^2: one axis in tension
@@ -45,7 +45,7 @@ def test_artificial_stress_tensor_acts_only_along_tension():
 
 def test_artificial_stress_conserves_momentum_and_vanishes_without_tension():
     import numpy as np
-    from porosph.integrator import Integrator, NumericalSettings
+    from porosph.sph.integrator import Integrator, NumericalSettings
     from porosph.scenes import block
 
     def body(rho_factor=1.0, rate=0.0):

@@ -215,7 +215,7 @@ def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
 
     from porosph import io
     from porosph import replication as rp
-    from porosph.stop_rules import DecisionRule
+    from porosph.run.stop_rules import DecisionRule
     t = [0.01 * k for k in range(1, 41)]
     inside = [10 ** (-1 - 0.3 * k) for k in range(40)]
     for v, bulk in ((5.0, True), (6.0, False)):

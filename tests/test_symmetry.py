@@ -3,11 +3,11 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from porosph import diagnostics as dg
-from porosph.integrator import Integrator
+from porosph.sph import diagnostics as dg
+from porosph.sph.integrator import Integrator
 from porosph.scenes import collision
-from porosph.simulation import run_collision
-from porosph.symmetry import MirrorIntegrator, full_from_quarter, has_quarter_symmetry
+from porosph.run.simulation import run_collision
+from porosph.solvers.symmetry import MirrorIntegrator, full_from_quarter, has_quarter_symmetry
 
 ARGS = (0.05, 0.03, 0.35, 10.0, 0.008)
 

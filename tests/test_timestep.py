@@ -8,7 +8,7 @@ import pytest
 
 from porosph import replication as rp
 from porosph.physics import FROZEN, frozen_material, frozen_settings
-from porosph.verification import steady_shear_stress
+from porosph.analysis.verification import steady_shear_stress
 
 
 def test_paper_return_sits_below_the_yield_surface_by_order_dt():

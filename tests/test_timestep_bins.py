@@ -1,9 +1,9 @@
-"""Bounds on what individual time steps could gain (porosph.timestep_bins)."""
+"""Bounds on what individual time steps could gain (porosph.analysis.timestep_bins)."""
 import numpy as np
 import pytest
 
-from porosph import timestep_bins as tb
-from porosph.neighbours import VerletList
+from porosph.analysis import timestep_bins as tb
+from porosph.sph.neighbours import VerletList
 
 
 def test_bins_and_work_fraction_of_known_limits():

@@ -8,7 +8,7 @@ nothing lost or corrupted, and finished records are skipped.
 One module per job -- ``tiers``, ``published`` (the paper's tables), ``records`` (the only
 owner of data paths), ``runs`` (runs, sweeps, bisection), ``comparison``, ``ci``,
 ``convergence``, ``studies`` (the study chapters' queries), ``pareto`` (run time against
-error) -- and every public name re-exported here (book-page stamps live in porosph.book).
+error) -- and every public name re-exported here (book-page stamps: porosph.report.book).
 """
 from __future__ import annotations
 
@@ -16,7 +16,6 @@ import os  # noqa: F401  (tests patch os.cpu_count through rp.os)
 
 from ..physics import FROZEN as PHYSICS_VERSIONS  # noqa: F401
 from ..physics import PHYSICS_VERSION, check_version  # noqa: F401
-from ..book import book_stamp, book_summary  # noqa: F401
 from . import ci, comparison, convergence, published, records, runs, studies, tiers  # noqa: F401
 from .ci import (baseline_name, budgeted_subset, ci_check, decision_of,  # noqa: F401
                  expected_wall, make_baseline, read_baseline, validate_early_stop)

@@ -60,7 +60,7 @@ def decision_of(rec: dict, rule=None, complete: bool = False):
     a record whose history is replayable (``replayable``; ``complete`` as there), replayed
     from its history; the wall pro rata of simulated time (steps cost about the same).
     None when the rule never decides or the record cannot tell."""
-    from ..stop_rules import DecisionRule
+    from ..run.stop_rules import DecisionRule
     h = rec.get("history", {})
     if not replayable(rec, complete):
         return None
@@ -91,7 +91,7 @@ def validate_early_stop(tiers=("x4", "x3", "x2"), root: Path | None = None,
     whose records (default: each tier's).  ``complete``: also the early-stopped runs that
     ended at t_end or fragmented (``replayable``), which test a rule looser than the one
     they ran with.  Records without what the rule reads (DecisionRule.reads) are left out."""
-    from ..stop_rules import DecisionRule
+    from ..run.stop_rules import DecisionRule
     rule = rule or DecisionRule()
     rows = []
     for tier in ([tiers] if isinstance(tiers, str) else tiers):

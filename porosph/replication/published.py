@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 import csv
 
-from ..naming import record_stem, scenario_name
+from ..run.naming import record_stem, scenario_name
 
 
 #: The paper's tables ship inside the package (found from an installed package too).

@@ -93,7 +93,7 @@ def record_problem(rec) -> str | None:
                 return f"'{k}' = {rec[k]!r} is not positive"
         if rec["m1"] < 0:
             return f"'m1' = {rec['m1']!r} is negative"
-        from ..diagnostics import grew
+        from ..sph.diagnostics import grew
         if rec["growth"] != grew(rec["m1"], rec["m_t"]):
             return (f"'growth' = {rec['growth']} contradicts m1 = {rec['m1']!r} against "
                     f"m_t = {rec['m_t']!r} (growth means m1 > m_t beyond round-off)")
@@ -190,7 +190,7 @@ def near_threshold(recs: dict, config) -> dict:
 def record_row(rec: dict) -> dict:
     """The quantities a figure reads from one result record (flat dict)."""
     sc = rec["scenario"]
-    from ..diagnostics import e_diss_max
+    from ..sph.diagnostics import e_diss_max
     return dict(name=rec["name"], phi=sc["phi"], R_t_cm=sc["R_t"] * 100,
                 R_p_cm=sc["R_p"] * 100, v=sc["v"], growth=bool(rec["growth"]),
                 neutral=bool(rec.get("neutral")), m1_over_mt=rec["m1"] / rec["m_t"],

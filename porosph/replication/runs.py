@@ -15,7 +15,7 @@ from .. import checks
 from .. import io
 from ..physics import FROZEN as PHYSICS_VERSIONS
 from ..physics import frozen_material, frozen_settings
-from ..solver import solver_class
+from ..solvers.contract import solver_class
 from .tiers import tier_geometry, tier_name, tier_scenario, tier_spacing, tier_version
 from .published import Bracket, Scenario, published_brackets
 from .records import (load_records, record_dir, record_lock, record_path,
@@ -84,8 +84,8 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
     ``settings``: overrides of the frozen NumericalSettings, for studies only (give such
     runs their own ``root``, e.g. data/study/<name>, never the tier records).
     ``material``: fields of a material.MaterialVariant (hypothesis tests; own root too)."""
-    from ..integrator import set_threads
-    from ..simulation import check_stop_after_steps
+    from ..sph.integrator import set_threads
+    from ..run.simulation import check_stop_after_steps
 
     # refused before the try below: a failed record would land among the tier records
     check_stop_after_steps(stop_after_steps, checkpoint)
@@ -111,7 +111,7 @@ def run_scenario(sc: Scenario, tier: str, root: Path | None = None, threads: int
 def _check_run_arguments(version, settings, material, t_end, max_wall_s, root):
     """The frozen setting and material of ``version`` with the study overrides, and the run
     options, checked (ValueError or TypeError naming the parameter)."""
-    from ..simulation import check_run_options
+    from ..run.simulation import check_run_options
     if root is not None and not isinstance(root, (str, os.PathLike)):
         raise TypeError(f"root={root!r} must be a path (str or pathlib.Path) or None")
     for name, d in (("settings", settings), ("material", material)):
@@ -122,7 +122,7 @@ def _check_run_arguments(version, settings, material, t_end, max_wall_s, root):
         mat = frozen_material(version, **(material or {}))
     except TypeError as e:  # an unknown field: name the valid ones
         from dataclasses import fields
-        from ..integrator import NumericalSettings
+        from ..sph.integrator import NumericalSettings
         from ..material import MaterialVariant
         raise TypeError(f"{e}; valid settings: {[f.name for f in fields(NumericalSettings)]}, "
                         f"material: {[f.name for f in fields(MaterialVariant)]}") from None
@@ -134,7 +134,7 @@ def _check_run_arguments(version, settings, material, t_end, max_wall_s, root):
 
 def _run_and_record(sc, tier, path, max_wall_s, t_end, early_stop, ns, mat,
                     checkpoint, stop_after_steps, version) -> dict:
-    from ..simulation import DECIDING_STOPS, run_collision
+    from ..run.simulation import DECIDING_STOPS, run_collision
     if path.exists():  # finished while this caller waited for the lock
         try:
             rec = io.read_json_object(path, "record")
@@ -170,8 +170,8 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
     status 'unfinished' and no outcome -- never into the tier records, which hold only
     decided runs.  Also kept: the projectile's closing speed on the target along the axis
     (positive: approaching), which says which way an undecided contact was heading."""
-    from ..diagnostics import e_diss_max
-    from ..particles import PROJECTILE, TARGET
+    from ..sph.diagnostics import e_diss_max
+    from ..sph.particles import PROJECTILE, TARGET
     version = tier_version(tier, physics_version)
     ck = record_path(sc, tier, root, version).with_suffix(".ckpt.npz")
     if not ck.exists():
@@ -418,7 +418,7 @@ def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None 
     """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
     renders, with the frozen setting of ``physics_version`` (default: the tier's);
     reuses an existing file, or returns None when it is missing and ``simulate`` is False."""
-    from ..simulation import run_collision
+    from ..run.simulation import run_collision
     version = tier_version(tier, physics_version)
     path = snapshot_path(sc, tier, root, version)
     if path.exists():

@@ -9,8 +9,8 @@ PAPER_SPACING_MM = 2.6
 
 
 #: Resolution tiers, named by their lattice spacing as a multiple of the paper's 2.6 mm:
-#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.axisym; rings in (r, z)),
-#: q<k> the quarter-symmetry 3-D runs of the axis-centred lattice (porosph.symmetry).
+#: x<k> in 3-D, a<k> in the axisymmetric fast mode (porosph.solvers.axisym; rings in (r, z)),
+#: q<k> the quarter-symmetry 3-D runs of the axis-centred lattice (porosph.solvers.symmetry).
 TIERS = {"x4": 4.0, "x3": 3.0, "x2": 2.0, "x1.5": 1.5, "x1": 1.0,
          "a4": 4.0, "a3": 3.0, "a2": 2.0, "a1.5": 1.5, "a1": 1.0, "a0.5": 0.5,
          "q4": 4.0, "q3": 3.0, "q2": 2.0, "q1.5": 1.5, "q1": 1.0}

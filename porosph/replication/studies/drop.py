@@ -1,7 +1,7 @@
 """The drop scenes near phi = 37 %, the finest fragmenting record of a scene, and renders."""
 from __future__ import annotations
 
-from ...diagnostics import outcome_class
+from ...sph.diagnostics import outcome_class
 from ..published import Scenario, published_runs
 from ..records import load_records
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...material import bulk_modulus
-from ...stop_rules import DecisionRule
+from ...run.stop_rules import DecisionRule
 from ..ci import validate_early_stop
 from ..records import load_records
 from ..tiers import PAPER_SPACING_MM, TIERS

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import diagnostics as dg
-from .integrator import Integrator, NumericalSettings
-from .material import RHO_S, SHEAR_TO_BULK, bulk_modulus
-from .particles import Particles
-from .scenes import lattice_sphere
+from ..sph import diagnostics as dg
+from ..sph.integrator import Integrator, NumericalSettings
+from ..material import RHO_S, SHEAR_TO_BULK, bulk_modulus
+from ..sph.particles import Particles
+from ..scenes import lattice_sphere
 
 #: a generic velocity gradient [1/s] (not symmetric, non-zero trace)
 LINEAR_FIELD = np.array([[0.3, -1.2, 0.5], [0.7, -0.4, 0.9], [-0.2, 1.1, 0.6]])
@@ -91,7 +91,7 @@ def steady_shear_stress(dt: float, radial_return: bool, strain_rate: float = 1.0
     past yield, the von Mises return (material.von_mises_factor) applied after every step
     of ``dt`` as the solver commits it.  Plastic flow sits on the yield surface (1); the
     paper's factor leaves it below by O(mu strain_rate dt / Y), the radial return on it."""
-    from .material import j2_invariant, von_mises_factor
+    from ..material import j2_invariant, von_mises_factor
     s = np.zeros(6)
     for _ in range(int(round(t_end / dt))):
         s[3] += 2.0 * mu * strain_rate * dt  # dS_xy/dt = 2 mu eps_xy

@@ -55,10 +55,11 @@ import math
 import numba as nb
 import numpy as np
 
-from . import equations, physics
-from .columns import INVRHO, MASS, TAU0
-from .kernels import CUBIC_SPLINE, kernel_id
-from .material import deviatoric_rate_components
+from ..sph import equations
+from .. import physics
+from ..sph.columns import INVRHO, MASS, TAU0
+from ..sph.kernels import CUBIC_SPLINE, kernel_id
+from ..material import deviatoric_rate_components
 from .symmetry import POS_SIGN, S_SIGN, GhostIntegrator, pack_images
 
 TWO_PI = 2.0 * math.pi
@@ -163,7 +164,7 @@ def rates_axisym(D, src, image, s, mu, csig, offsets, nbrs, h, kind, alpha, beta
 
 
 class AxisymIntegrator(GhostIntegrator):
-    """:class:`~porosph.integrator.Integrator` for rings in the (r, z) half-plane.
+    """:class:`~porosph.sph.integrator.Integrator` for rings in the (r, z) half-plane.
 
     Same kick-drift-kick scheme, predictor, EOS commit and time step; the neighbour list
     covers the rings and their mirror ghosts across the axis (rebuilt when a ring moved

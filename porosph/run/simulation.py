@@ -1,5 +1,5 @@
 """Run control of collision scenes: a short loop over the named stop rules
-(porosph.stop_rules), with progress, checks, snapshots, checkpoints and the result record."""
+(porosph.run.stop_rules), with progress, checks, snapshots, checkpoints and the result record."""
 from __future__ import annotations
 
 import bisect
@@ -15,18 +15,18 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from . import checks, io, physics
-from . import diagnostics as dg
+from .. import checks, io, physics
+from ..sph import diagnostics as dg
 from .checkpoint import checkpoint_lock, load_checkpoint, save_checkpoint_file  # noqa: F401
-from .integrator import NumericalSettings
-from .io import SnapshotWriter, git_commit, provenance
-from .kernels import SUPPORT
+from ..sph.integrator import NumericalSettings
+from ..io import SnapshotWriter, git_commit, provenance
+from ..sph.kernels import SUPPORT
 from .naming import record_stem, scenario_name  # noqa: F401
-from .scenes import CollisionScene
-from .solver import solver_class, solver_for
+from ..scenes import CollisionScene
+from ..solvers.contract import solver_class, solver_for
 from .stop_rules import DECIDING_STOPS, DecisionRule  # noqa: F401
 
-#: the solver of a scene (porosph.solver.solver_for; a name here so tests can wrap it)
+#: the solver of a scene (porosph.solvers.contract.solver_for; a name here so tests can wrap it)
 integrator_for = solver_for
 
 
@@ -219,7 +219,7 @@ class _Run:
         self.last_ckpt = self.call0
         self.steps_here = 0
 
-    # -- the stop rules (porosph.stop_rules.STOP_REASONS), in the order they are tested --
+    # -- the stop rules (porosph.run.stop_rules.STOP_REASONS), in the order they are tested --
     def reached_t_end(self):
         return "t_end" if self.integ.t >= self.t_end - 1e-12 else None
 
@@ -419,8 +419,8 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     what is not given is the frozen setting of ``physics_version`` (default: the scene
     geometry's, physics.default_version), and the record's ``physics_version`` says which
     frozen version ran ("custom" for a study setting no version froze).
-    Every stop reason is one of porosph.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
-    'gpu' for the 3-D pair loop on a CUDA GPU (porosph.gpu).
+    Every stop reason is one of porosph.run.stop_rules.STOP_REASONS.  ``device``: 'cpu', or
+    'gpu' for the 3-D pair loop on a CUDA GPU (porosph.solvers.gpu).
 
     ``checkpoint_path`` (3-D and quarter scenes): the run's whole state is written there
     (atomically) every ``checkpoint_every_s`` of wall time and when it stops after ``max_wall_s`` or
@@ -431,7 +431,7 @@ def run_collision(scene: CollisionScene, settings: NumericalSettings | None = No
     :class:`RunInterrupted`: a killed sweep loses no simulated time."""
     from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
-    from .scenes import CollisionScene
+    from ..scenes import CollisionScene
     if not isinstance(scene, CollisionScene):
         raise TypeError(f"scene is a {type(scene).__name__}, not a scenes.CollisionScene "
                         "(build one with porosph.scenes.collision)")

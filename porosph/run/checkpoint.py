@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from .. import io
 
 
 def save_checkpoint_file(path: Path, integ, loop: dict) -> None:

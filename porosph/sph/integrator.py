@@ -18,16 +18,17 @@ from dataclasses import fields
 import numba as nb
 import numpy as np
 
-from . import artificial_stress, correction, equations, physics
+from . import artificial_stress, correction, equations
+from .. import physics
 from . import diagnostics as dg
 from .kernels import SUPPORT, kernel_id
 from .kernels import w as w_kernel
-from .material import (RHO_S, MaterialVariant, compressive_strength_slope_from,
-                       eos_trial_from, eos_update_from, j2_invariant, strengths_nb,
-                       von_mises_factor)
+from ..material import (RHO_S, MaterialVariant, compressive_strength_slope_from,
+                        eos_trial_from, eos_update_from, j2_invariant, strengths_nb,
+                        von_mises_factor)
 from .neighbours import VerletList
 from .particles import Particles
-from .settings import AV_SOUND, NumericalSettings  # noqa: F401  (re-exported)
+from ..settings import AV_SOUND, NumericalSettings  # noqa: F401  (re-exported)
 
 
 def set_threads(threads: int) -> None:
@@ -172,7 +173,7 @@ class Integrator:
                  settings: NumericalSettings | None = None, rho_s: float = RHO_S,
                  pairs: str = "half", material: MaterialVariant | None = None,
                  physics_version: int | None = None):
-        from . import checks
+        from .. import checks
         if not isinstance(particles, Particles):
             raise TypeError(f"particles is a {type(particles).__name__}, not a "
                             "particles.Particles")
@@ -301,10 +302,10 @@ class Integrator:
                                            self.nlist.indices, self.h, self.kind, self._w_dp,
                                            self.pairs == "half", self.acc, self.dua)
 
-    # -- whole-body measures (porosph.solver.Solver) ---------------------------------
+    # -- whole-body measures (porosph.solvers.contract.Solver) ---------------------------------
     #: particles are 3-D points; the axisymmetric solver's are rings
     rings = False
-    #: where the pair loop runs (porosph.gpu.GpuIntegrator: 'gpu')
+    #: where the pair loop runs (porosph.solvers.gpu.GpuIntegrator: 'gpu')
     device = "cpu"
 
     def energy_budget(self, P) -> dict:

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from . import diagnostics as dg
+from ..sph import diagnostics as dg
 
 #: every stop reason of a record, in the order run control tests them each step:
 #: t_end reached, paused after stop_after_steps (checkpointed), interrupted by a signal

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import replication as rp
+from .. import replication as rp
 
 #: 3-D tiers from the finest (the paper's spacing) to the coarsest
 BEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4")
@@ -247,7 +247,7 @@ def headline(rows: list[dict], version: int | None = None) -> list[str]:
     return [line1, line2, line3]
 
 
-HEADLINE_START, HEADLINE_END = "<!-- headline: porosph.verdict.headline -->", "<!-- /headline -->"
+HEADLINE_START, HEADLINE_END = "<!-- headline: porosph.report.verdict.headline -->", "<!-- /headline -->"
 
 
 def headline_block(lines) -> str:

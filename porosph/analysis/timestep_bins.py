@@ -1,7 +1,7 @@
 """What individual (hierarchical, power-of-two) time steps could gain over the global step.
 
 Each particle's own limit is the global rule applied to it alone: dt_i = min(C h / v_sig,i,
-C_a sqrt(h / |a_i|)) (porosph.integrator.Integrator.timestep, ACCELERATION_CFL). In a block scheme (as in
+C_a sqrt(h / |a_i|)) (porosph.sph.integrator.Integrator.timestep, ACCELERATION_CFL). In a block scheme (as in
 GADGET and SWIFT) particle i steps with dt_min 2^k_i, k_i = floor(log2(dt_i / dt_min)), and
 costs 2^-k_i of a global step; with the usual limiter (Saitoh & Makino 2009) no particle's
 bin exceeds a neighbour's by more than one.  The work fraction mean_i 2^-k_i bounds the gain
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .integrator import ACCELERATION_CFL
+from ..sph.integrator import ACCELERATION_CFL
 
 
 def particle_limits(vsig: np.ndarray, acc: np.ndarray, h: float, cfl: float) -> np.ndarray:

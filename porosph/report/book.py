@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
 BOOK = ROOT / "book"
 
@@ -278,7 +278,7 @@ def check_book_sources() -> None:
     """Refuse, in one line, to build where the book cannot be built: its notebooks and
     jupyter-book folder come with a clone of the repository, not with an installed wheel,
     and its tools with the ``book`` extra."""
-    from .checks import requires
+    from ..checks import requires
     if not (NOTEBOOKS.is_dir() and (BOOK / "_config.yml").exists()):
         raise ValueError(f"porosph book builds the book of a porosph checkout: no notebooks/ "
                          f"and book/_config.yml beside the package ({ROOT}); run it in a "
@@ -287,7 +287,7 @@ def check_book_sources() -> None:
 
 
 def headline_text(text: str, block: str) -> str:
-    """A page's text with its headline block (porosph.verdict markers) replaced by
+    """A page's text with its headline block (porosph.report.verdict markers) replaced by
     ``block``; a page without the markers is refused."""
     from .verdict import HEADLINE_END, HEADLINE_START
     a, b = text.find(HEADLINE_START), text.find(HEADLINE_END)

@@ -30,9 +30,9 @@ def stress_run(phi: float, v: float, R_p: float, R_t: float = 0.10,
     A projectile larger than the target is simulated as the same collision seen from the
     other body (the larger one at rest).  ``settings`` / ``material`` not given: the frozen
     ones of ``physics_version`` (default: physics.default_version())."""
-    from .integrator import Integrator
-    from .diagnostics import energy_budget
-    from .scenes import collision
+    from ..sph.integrator import Integrator
+    from ..sph.diagnostics import energy_budget
+    from ..scenes import collision
 
     scene = collision(max(R_t, R_p), min(R_t, R_p), phi, v, spacing)
     it = Integrator(scene.particles, scene.spacing, settings, material=material,

@@ -5,7 +5,7 @@ M_i = (1/rho_i) sum_j m_j (x_j - x_i) (x) grad_i W_ij and C_i = M_i^-1: with C_i
 place of grad W_ij, every linear velocity field has its exact gradient at every particle,
 free surfaces included.  C_i = I where M_i is ill-conditioned or an entry of C_i exceeds 5.
 C_i is symmetric and stored as (xx yy zz xy xz yz).  The pair loops that use it are in
-porosph.equations.
+porosph.sph.equations.
 """
 from __future__ import annotations
 
@@ -128,7 +128,7 @@ def correction_row(D, offsets, nbrs, h, kind, C, i):
 def correction_half(D, offsets, nbrs, bounds, reach, h, kind, buf, C):
     """Correction matrices C_i (N, 6) from a half list: each pair once, per-chunk buffers
     (the first 6 columns of rates_half's ``buf``, rows [bounds[t], reach[t])) as in
-    :func:`porosph.equations.rates_half`."""
+    :func:`porosph.sph.equations.rates_half`."""
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
     hinv = 1.0 / h

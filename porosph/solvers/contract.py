@@ -1,10 +1,10 @@
 """The one contract of porosph's three solvers, and the one place a scene's geometry picks
 its solver.
 
-Every solver -- :class:`~porosph.integrator.Integrator` (3-D), :class:`~porosph.symmetry.
-MirrorIntegrator` (the quarter of a mirror-symmetric scene) and :class:`~porosph.axisym.
+Every solver -- :class:`~porosph.sph.integrator.Integrator` (3-D), :class:`~porosph.solvers.symmetry.
+MirrorIntegrator` (the quarter of a mirror-symmetric scene) and :class:`~porosph.solvers.axisym.
 AxisymIntegrator` (rings in the (r, z) half-plane) -- offers what :class:`Solver` lists, so
-run control (porosph.simulation) and the outcome analysis never ask which one they hold.
+run control (porosph.run.simulation) and the outcome analysis never ask which one they hold.
 """
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from typing import Protocol
 
 import numpy as np
 
-from .integrator import Integrator, NumericalSettings
-from .material import MaterialVariant
+from ..sph.integrator import Integrator, NumericalSettings
+from ..material import MaterialVariant
 
 
 class Solver(Protocol):
@@ -37,7 +37,7 @@ class Solver(Protocol):
         """(particles, pressures) of the whole body (mirror images included)."""
 
     def energy_budget(self, P) -> dict:
-        """Energy split of a whole-body state (porosph.diagnostics.energy_budget)."""
+        """Energy split of a whole-body state (porosph.sph.diagnostics.energy_budget)."""
 
     def momentum(self, P):
         """(linear, angular) momentum of a whole-body state."""
@@ -46,7 +46,7 @@ class Solver(Protocol):
         """Outcome record and fragment ranks of a whole-body state."""
 
     def bulk_kinetic_energy(self, ranked, P, link: float) -> float:
-        """Kinetic energy of the fragments' motion apart (porosph.diagnostics)."""
+        """Kinetic energy of the fragments' motion apart (porosph.sph.diagnostics)."""
 
     def require_checkpointable(self) -> None:
         """Raise ValueError naming the solver if it cannot be checkpointed."""
@@ -71,7 +71,7 @@ def check_device(device: str) -> str:
 
 def solver_class(geometry: str, device: str = "cpu") -> type:
     """The solver of a geometry ('3d', 'quarter', 'axisym') on a device ('cpu', or 'gpu' for
-    the 3-D solver: porosph.gpu)."""
+    the 3-D solver: porosph.solvers.gpu)."""
     if check_device(device) == "gpu":
         if geometry != "3d":
             raise ValueError(f"device='gpu' runs 3-D scenes only, not geometry={geometry!r}")

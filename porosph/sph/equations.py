@@ -38,7 +38,7 @@ from .columns import (B_AX, B_AY, B_AZ, B_DRHO, B_DUA, B_DUS, B_L00, B_L01, B_L0
                       PACK_WIDTH, SOUND, TAU0, V0, X0)
 from .correction import corrected_pair
 from .kernels import grad_factor, grad_factor_q
-from .material import deviatoric_rate_components
+from ..material import deviatoric_rate_components
 
 
 
@@ -249,7 +249,7 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, ki
 
     Every pair term is computed once and added to i and, with the opposite sign where the
     physics says so, to j.  Each chunk of particles (one per thread) accumulates into its
-    own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.columns; only the
+    own buffer ``buf[chunk]`` (N x BUF_WIDTH, columns named in porosph.sph.columns; only the
     rows [bounds[t], reach[t]) it writes, see :func:`chunk_reach`), so no atomics are
     needed; a second parallel pass sums the buffers and evaluates the deviatoric rate.
     One long kernel on purpose: it is the hot loop, and every split would cost another

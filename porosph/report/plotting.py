@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import material as M
-from .diagnostics import outcome_class
+from .. import material as M
+from ..sph.diagnostics import outcome_class
 
 
 def strengths_figure(phi=None, ax=None):
@@ -156,7 +156,7 @@ def energy_fraction_figure(pairs, x="R_p_cm", absolute=False, ax=None, xlabel=No
     per tier (TIER_MARKERS), shifted right by 2 % of the x range per tier."""
     fig, ax = _axes(ax)
     key = "E_diss" if absolute else "E_diss_percent"
-    from .replication import record_row
+    from ..replication import record_row
     every = [("", pairs, "s")] + [(s["tier"], s["pairs"], TIER_MARKERS.get(s["tier"], "h"))
                                   for s in series]
     xs = [record_row(p[side])[x] for _, ps, _ in every for p in ps
@@ -187,7 +187,7 @@ def q_proxy_figure(configs, ax=None, series=(), tier_label=None):
     ours (open circles at the figure's tier, ``tier_label``; ``series``
     (replication.tier_series) at further tiers, one marker per tier); the error bar spans
     the bracket ends.  Only two-sided brackets are drawn."""
-    from .diagnostics import combined_radius, q_proxy, sphere_mass
+    from ..sph.diagnostics import combined_radius, q_proxy, sphere_mass
 
     fig, ax = _axes(ax)
 

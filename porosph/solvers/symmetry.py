@@ -21,10 +21,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from . import correction, equations
-from .integrator import Integrator
-from .neighbours import build_list, cell_order, max_displacement_axial, pairs_touching
-from .particles import Particles
+from ..sph import correction, equations
+from ..sph.integrator import Integrator
+from ..sph.neighbours import build_list, cell_order, max_displacement_axial, pairs_touching
+from ..sph.particles import Particles
 
 # sign of [x, y, z] and of S [xx, yy, zz, xy, xz, yz] under each image (0: the particle)
 POS_SIGN = np.array([[1, 1, 1], [-1, 1, 1], [1, -1, 1], [-1, -1, 1]], float)
@@ -185,7 +185,7 @@ class GhostIntegrator(Integrator):
 
 
 class MirrorIntegrator(GhostIntegrator):
-    """:class:`~porosph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
+    """:class:`~porosph.sph.integrator.Integrator` for the quarter x > 0, y > 0 of a collision
     with two mirror planes (see the module docstring); same scheme and material model."""
 
     geometry = "quarter"

@@ -11,9 +11,11 @@ import math
 
 import numba as nb
 
+from ..settings import KERNEL_NAMES
+
 CUBIC_SPLINE = 0
 WENDLAND_C2 = 1
-KERNELS = {"cubic": CUBIC_SPLINE, "wendland": WENDLAND_C2}
+KERNELS = dict(zip(KERNEL_NAMES, (CUBIC_SPLINE, WENDLAND_C2)))
 SUPPORT = 2.0  # in units of h, for both kernels
 
 _CUBIC_NORM = 1.0 / math.pi

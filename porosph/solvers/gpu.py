@@ -1,6 +1,6 @@
 """GPU backend (numba-cuda): the 3-D pair loop on an NVIDIA GPU.
 
-:class:`GpuIntegrator` is the 3-D :class:`~porosph.integrator.Integrator` with its pair loop
+:class:`GpuIntegrator` is the 3-D :class:`~porosph.sph.integrator.Integrator` with its pair loop
 -- the kernel-gradient correction and every rate (equations.rates_row, correction.
 correction_row: the same functions the CPU compiles, compiled here for the device, one
 thread per particle, gather form, no atomics, float64) -- on the GPU.  The neighbour list
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import functools
 
-from . import correction, equations
-from .integrator import Integrator
+from ..sph import correction, equations
+from ..sph.integrator import Integrator
 
 try:
     from numba import cuda
@@ -66,7 +66,7 @@ def kernels():
 
 class GpuIntegrator(Integrator):
     """The 3-D solver with its pair loop on the GPU (same scheme, material model, time step
-    and checkpoints as :class:`~porosph.integrator.Integrator`)."""
+    and checkpoints as :class:`~porosph.sph.integrator.Integrator`)."""
 
     device = "gpu"
 

@@ -11,7 +11,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .material import RHO_S, elastic_energy_density, SHEAR_TO_BULK
+from ..material import RHO_S, elastic_energy_density, SHEAR_TO_BULK
 
 NEUTRAL_TOLERANCE = 0.06  # paper eqs. neutral_ml / neutral_ms: 6 % of the projectile mass
 #: m1 and m_t are sums of particle masses: they differ by round-off (<= N eps ~ 3e-11 at
@@ -134,7 +134,7 @@ def energy_budget(P, rho_s: float = RHO_S, axisym: bool = False,
                   shear_to_bulk: float = SHEAR_TO_BULK) -> dict:
     """Totals [J]: kinetic (lab), kinetic of the centre of mass, stored elastic, stress work,
     artificial-viscosity heat, and plastic work = stress work - stored elastic.
-    ``axisym``: P holds rings (porosph.axisym); the centre of mass moves along the axis.
+    ``axisym``: P holds rings (porosph.solvers.axisym); the centre of mass moves along the axis.
     ``shear_to_bulk``: mu/K of the material (a MaterialVariant's, for studies)."""
     m = P.m
     ekin = 0.5 * float((m * (P.v * P.v).sum(axis=1)).sum())

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from .. import io
 
 
 def _pyvista():
