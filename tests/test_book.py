@@ -146,7 +146,7 @@ def test_built_book_shows_its_figures_in_a_browser(tmp_path):
     shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
     html = book.build(tmp_book)
     res = book.browser_check(html, screenshot=tmp_path / "page.png")
-    assert set(res["pages"]) == {f"{p}.html" for p in book.pages(tmp_book)}
+    assert set(res["pages"]) == {f"{p}.html" for p in ["intro", *book.pages(tmp_book)]}
     chapters = {f"chapters/{n}.html" for n in book.chapters(tmp_book)}
     for page, (loaded, total, bad) in res["pages"].items():
         assert loaded == total, (page, loaded, total)

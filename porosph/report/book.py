@@ -344,9 +344,11 @@ _IMGCHECK = """<!doctype html><html><body><pre id="out">pending</pre><script>
     const d = fr.contentDocument;
     const col = d.querySelector("article") || d.querySelector("main") || d.body;
     const limit = col.getBoundingClientRect().right + 2;
+    // a table wider than the column, or a cell whose content is clipped (runs into the next)
     const wide = [...d.querySelectorAll("table")].filter(
-      t => t.getBoundingClientRect().right > limit || t.scrollWidth > t.clientWidth + 2).length;
-    const head = d.body.innerText.includes("Of the paper's") ? 1 : 0;
+      t => t.getBoundingClientRect().right > limit || t.scrollWidth > t.clientWidth + 2
+           || [...t.querySelectorAll("td, th")].some(c => c.scrollWidth > c.clientWidth + 1)).length;
+    const head = d.body.innerText.includes("Judged at the finest spacing") ? 1 : 0;
     fr.remove();
     lines.push(`${p} ${ok}/${srcs.length} ${bad} ${wide} ${head}`);
   }
@@ -370,7 +372,10 @@ def browser_check(html: Path | None = None, chromium: str = "/usr/bin/chromium",
     import threading
 
     html = Path(html or BOOK / "_build" / "html")
-    names = [f"{p}.html" for p in pages(html.parents[1])]  # html is <book>/_build/html
+    import yaml
+    src = html.parents[1]  # html is <book>/_build/html
+    root = yaml.safe_load((src / "_toc.yml").read_text())["root"]
+    names = [f"{p}.html" for p in [root, *pages(src)]]
     check = html / "_imgcheck.html"
     check.write_text(_IMGCHECK % json_list(names))
     class Quiet(http.server.SimpleHTTPRequestHandler):
