@@ -87,3 +87,27 @@ def test_study_table_and_findings_from_records(tmp_path, monkeypatch):
     assert rows["radial", 0.3]["frozen_as"] == [4] and rows["radial", 0.3]["runs"] == 2
     assert rows["paper", 0.2]["bracket"] == "inverted"
     assert any("not monotonic" in line for line in ts.findings(list(rows.values())))
+
+
+def test_each_frozen_version_is_located_in_the_study(tmp_path, monkeypatch):
+    """v3, v4 and v5 are points of the study (rule, Courant factor) and v2 is not; a
+    version's records at a tier include the study's runs at its setting, a tier record
+    winning where both have a scenario."""
+    from porosph import io
+    from porosph.replication import timestep as ts
+    assert ts.study_point(3) == ("paper", 0.3)
+    assert ts.study_point(4) == ("radial", 0.3)
+    assert ts.study_point(5) == ("radial", 0.2)
+    assert ts.study_point(2) is None
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    study = ts.study_root(ts.study_name("radial", 0.2))
+    a, b = rp.Scenario(0.35, 0.10, 0.06, 21.0), rp.Scenario(0.35, 0.10, 0.06, 22.0)
+    for root, ver, sc, tag in ((study, 3, a, "study"), (study, 3, b, "study"),
+                               (None, 5, b, "tier")):
+        io.write_json_atomic(rp.record_path(sc, "x4", root, ver),
+                             dict(scenario=sc.__dict__, status="ok", growth=True, m1=3.5,
+                                  m_t=2.9, m_p=0.6, E_init=1.0, E_diss=0.9, wall_s=1.0,
+                                  steps=10, tag=tag))
+    recs = ts.version_records("x4", 5)
+    assert {sc.v: r["tag"] for sc, r in recs.items()} == {21.0: "study", 22.0: "tier"}
+    assert set(ts.version_records("x4", 4)) == set()
