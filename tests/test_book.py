@@ -174,3 +174,4 @@ def test_timestep_page_matches_the_committed_records():
     assert shown, "the time-step page records no stamp"
     assert shown[-1]["rows"] == json.loads(json.dumps(ts.vth_table()))
     assert shown[-1]["ladder"] == json.loads(json.dumps(ts.reference_ladder()))
+    assert shown[-1]["six"] == json.loads(json.dumps(ts.six_configurations()))

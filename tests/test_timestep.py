@@ -111,3 +111,18 @@ def test_each_frozen_version_is_located_in_the_study(tmp_path, monkeypatch):
     recs = ts.version_records("x4", 5)
     assert {sc.v: r["tag"] for sc, r in recs.items()} == {21.0: "study", 22.0: "tier"}
     assert set(ts.version_records("x4", 4)) == set()
+
+
+def test_findings_compare_steps_by_overlapping_brackets():
+    """Two steps agree when their brackets share a speed (a bisection with more runs
+    narrows a bracket without moving the threshold); disjoint brackets are named."""
+    from porosph.replication import timestep as ts
+
+    def row(fam, cfl, g, f):
+        return dict(family=fam, rule="radial", cfl=cfl, v_grow=g, v_frag=f,
+                    v_th=(g + f) / 2, err=(f - g) / 2, bracket="bracket")
+    rows = [row("A", 0.3, 21.38, 21.88), row("A", 0.2, 21.38, 21.68),
+            row("B", 0.3, 17.62, 18.12), row("B", 0.2, 20.62, 21.12)]
+    lines = ts.findings(rows)
+    assert any("overlap" in ln and "1 of 2" in ln and "(A)" in ln for ln in lines), lines
+    assert any(ln.startswith("B, the radial return") and "0.3 against" in ln for ln in lines)

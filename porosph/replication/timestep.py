@@ -199,6 +199,13 @@ def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
 RULE_LABELS = {"paper": "the paper's rule", "radial": "the radial return"}
 
 
+def _overlap(a: dict, b: dict) -> bool:
+    """Whether two rows' brackets [v_grow, v_frag] share a speed (both two-sided)."""
+    if None in (a["v_grow"], a["v_frag"], b["v_grow"], b["v_frag"]):
+        return False
+    return max(a["v_grow"], b["v_grow"]) <= min(a["v_frag"], b["v_frag"])
+
+
 def findings(rows) -> list[str]:
     """One sentence per (family, rule) with two or more bracketed thresholds: the range of
     v_th over the Courant factors measured; then every point whose runs are not monotonic
@@ -224,10 +231,10 @@ def findings(rows) -> list[str]:
                 pairs.append((fam, at[big], at[small]))
         if not pairs:
             continue
-        same = [f for f, a, b in pairs
-                if (a["v_grow"], a["v_frag"]) == (b["v_grow"], b["v_frag"])]
-        out.append(f"The radial return at Courant factors {big:g} and {small:g}: the same "
-                   f"bracket in {len(same)} of {len(pairs)} configurations measured at both"
+        same = [f for f, a, b in pairs if _overlap(a, b)]
+        out.append(f"The radial return at Courant factors {big:g} and {small:g}: brackets "
+                   f"that overlap (the same threshold to the bisection width) in {len(same)} "
+                   f"of {len(pairs)} configurations measured at both"
                    + (f" ({', '.join(same)})" if same else "") + ".")
         for fam, a, b in pairs:
             if fam not in same:
@@ -270,4 +277,18 @@ def reference_ladder(tiers=("x4", "x3", "x2", "q2", "q1.5", "x1.5", "q1", "x1"),
                              geometry=tier_geometry(t), physics_version=v, v_grow=b.v_grow,
                              v_frag=b.v_frag, v_th=b.v_th, err=b.err, ours=b.describe(),
                              runs=n, paper=paper.describe()))
+    return rows
+
+
+def six_configurations(tier: str = "x4", versions=(3, 5)) -> list[dict]:
+    """The run-time-against-error chapter's six configurations (replication.pareto) at one
+    tier, one row per configuration and version: our bracket, the paper's, the runs and
+    the median wall time of a run (tier records of that version only)."""
+    from . import pareto
+    rows = []
+    for v in versions:
+        for r in pareto.table(pareto.CONFIGS, [tier], physics_version=v):
+            rows.append(dict(config=r["config"], physics_version=v, tier=tier,
+                             ours=r["ours"], paper=r["published"], v_th=r["v_th"],
+                             runs=r["runs"], wall_run_median_s=r["wall_run_median_s"]))
     return rows
