@@ -13,9 +13,14 @@ def test_book_builds_with_figures(tmp_path):
     shutil.copytree(book.BOOK, tmp_book, ignore=shutil.ignore_patterns("_build"))
     names = book.chapters(tmp_book)
     assert names, "the table of contents lists no chapter"
+    changed = []
     for name in names:
         out = book.execute(name, out_dir=tmp_book / "chapters")
         assert out.exists()
+        if out.read_bytes() != (book.BOOK / "chapters" / f"{name}.ipynb").read_bytes():
+            changed.append(name)
+    # a rebuild on the committed records rewrites every chapter byte for byte (git clean)
+    assert not changed, f"re-executed chapters differ from the committed ones: {changed}"
     html = book.build(tmp_book)  # -W: any warning fails the build
     for name in names:
         page = (html / "chapters" / f"{name}.html").read_text()
