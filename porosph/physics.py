@@ -23,7 +23,7 @@ alter an outcome is a new version (records of the old one are kept beside it).
   thresholds agree with those at the next smaller step to the bisection width (+-0.25 m/s)
   in every configuration measured -- at 10.4 mm for phi = 15, 25 and 35 % (0.3 and 0.2
   agree there too) and at 7.8 mm for the reference case, where 0.3 does not (17.87 against
-  20.87 m/s at 0.2 and at 0.15).  About 1.5 times v4's steps per run.
+  20.87 m/s at 0.2 and at 0.15).  1.3 times v4's steps per run (1.5 times v3's).
 
 ``PHYSICS_VERSION`` (v3) is the version the pipeline uses unless told otherwise; the
 axisymmetric fast mode, which has no corrected form, runs the newest version it can (v2):
