@@ -38,14 +38,13 @@ HEADERS = {
     "m1_mt": "m1/m_t", "m1_over_mt": "m1/m_t", "physics_version": "physics version",
     "n_particles": "particles", "phi_largest": "φ of the largest body", "m_t": "m_t (kg)",
     "m_p": "m_p (kg)", "t_decided": "decided at (s)", "t_end": "t_end (s)",
-    "published": "paper", "ours": "ours", "config": "configuration",
+    "published": "paper", "config": "configuration",
 }
 #: trailing name parts that are units
 UNITS = {"s": "s", "mm": "mm", "cm": "cm", "min": "min", "h": "h", "us": "µs", "ms": "ms",
          "percent": "%"}
 #: name parts spelled as symbols
-WORDS = {"phi": "φ", "mt": "m_t", "av": "AV", "abs": "|…|", "vs": "vs", "dt": "dt",
-         "th": "th"}
+WORDS = {"phi": "φ", "mt": "m_t", "av": "AV", "abs": "|…|"}
 
 
 def header(name) -> str:
@@ -82,12 +81,12 @@ def cell(x, digits: int) -> str:
         return "—"
     if isinstance(x, str):
         return x.replace("+-", "±")
-    if isinstance(x, bool) or not isinstance(x, (int, float)) or hasattr(x, "dtype") and \
-            x.dtype.kind == "b":
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
         return str(x)
-    if isinstance(x, int) or float(x).is_integer() and abs(x) >= 1:
-        return f"{x:,.0f}" if abs(x) >= 1e4 else f"{x:.0f}" if isinstance(x, int) else \
-            f"{x:.{digits}f}"
+    if abs(x) >= 1e4 and float(x).is_integer():
+        return f"{x:,.0f}"
+    if isinstance(x, int):
+        return str(x)
     if x != 0 and abs(x) < 0.01:
         return f"{x:.2e}"
     return f"{x:.{digits}f}"

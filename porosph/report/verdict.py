@@ -211,8 +211,8 @@ def claims(version: int | None = None) -> list[dict]:
     return out
 
 
-#: what the headline calls each tier's spacing
 def _tier_of(row) -> str | None:
+    """The tier name of a verdict row ('x2' of 'x2 (5.2 mm)'), None without data."""
     return row["tier"].split(" ")[0] if row["tier"] != "-" else None
 
 
