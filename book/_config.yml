@@ -10,3 +10,4 @@ sphinx:
     html_show_copyright: false
     html_static_path: ["_static"]
     html_css_files: ["tables.css"]
+    nb_render_markdown_format: myst  # Markdown outputs may hold directives (the findings boxes)

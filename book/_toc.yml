@@ -11,8 +11,10 @@ chapters:
   - file: chapters/fragment_porosity
   - file: chapters/numerical_tests
   - file: chapters/fidelity
+  - file: chapters/fidelity_studies
   - file: chapters/timestep
   - file: chapters/performance
+  - file: chapters/performance_details
   - file: chapters/fast_mode
   - file: chapters/pareto
   - file: chapters/summary

@@ -180,3 +180,52 @@ def test_timestep_page_matches_the_committed_records():
     assert shown[-1]["rows"] == json.loads(json.dumps(ts.vth_table()))
     assert shown[-1]["ladder"] == json.loads(json.dumps(ts.reference_ladder()))
     assert shown[-1]["six"] == json.loads(json.dumps(ts.six_configurations()))
+
+
+def _page(name: str):
+    import nbformat
+    from porosph.report import book
+    return nbformat.read(book.BOOK / "chapters" / f"{name}.ipynb", as_version=4)
+
+
+def test_findings_boxes_match_the_committed_records():
+    """The fidelity and performance boxes' numbers equal what the records give now."""
+    import json
+
+    from porosph import report  # noqa: F401
+    from porosph.report import book
+    from porosph.replication import timestep as ts
+    from porosph.replication.studies import findings
+    fid = book.stamps(_page("fidelity"), "fidelity")
+    assert fid, "the fidelity page records no stamp"
+    versions = tuple(r["physics_version"] for r in fid[-1]["findings"]["reference"])
+    assert fid[-1]["findings"] == json.loads(json.dumps(findings.fidelity(versions)))
+    assert fid[-1]["ladder"] == json.loads(json.dumps(
+        [r for r in ts.reference_ladder() if r["physics_version"] in versions]))
+    perf = book.stamps(_page("performance"), "performance")
+    assert perf, "the performance page records no stamp"
+    assert perf[-1] == json.loads(json.dumps(findings.performance()))
+
+
+def page_size(nb) -> dict:
+    """Words of prose (markdown cells and Markdown outputs), tables and figures of a page."""
+    words = tables = figures = 0
+    for c in nb.cells:
+        if c.cell_type == "markdown":
+            words += len(c.source.split())
+        for o in c.get("outputs", []):
+            d = o.get("data", {})
+            words += len(d.get("text/markdown", "").split())
+            tables += d.get("text/html", "").count("<table")
+            figures += "image/png" in d
+    return dict(words=words, tables=tables, figures=figures)
+
+
+def test_findings_chapters_are_short():
+    """The fidelity and performance chapters state findings: a box, 2-3 figures, at most
+    four tables and 1,200 words (the studies in full are their appendix pages)."""
+    for name in ("fidelity", "performance"):
+        size = page_size(_page(name))
+        assert size["words"] <= 1200, (name, size)
+        assert size["tables"] <= 4, (name, size)
+        assert 2 <= size["figures"] <= 3, (name, size)

@@ -7,13 +7,15 @@ from ..records import lattice_bracket, load_records, study_root
 from ..tiers import PAPER_SPACING_MM, TIERS
 
 
-def study_beside_frozen(study: str, tier: str = "x4") -> list[dict] | None:
-    """Records of a numerical study (data/study/<study>) beside the frozen setting's records
-    of the same scenarios and the paper's outcome (None if the study has no records)."""
-    study_recs = load_records(tier, root=study_root(study))
+def study_beside_frozen(study: str, tier: str = "x4",
+                        physics_version: int | None = None) -> list[dict] | None:
+    """Records of a numerical study (data/study/<study>) run on top of ``physics_version``
+    (default: the pipeline's) beside that version's records of the same scenarios and the
+    paper's outcome (None if the study has no records of that version)."""
+    study_recs = load_records(tier, root=study_root(study), physics_version=physics_version)
     if not study_recs:
         return None
-    base = load_records(tier)
+    base = load_records(tier, physics_version=physics_version)
     pub = {r["scenario"]: r["growth"] for r in published_runs()}
 
     def says(r):
@@ -32,11 +34,14 @@ def study_beside_frozen(study: str, tier: str = "x4") -> list[dict] | None:
     return rows
 
 
-def study_bracket(study: str, config, tier: str = "x4") -> dict:
-    """A configuration's bracket under a numerical study, the frozen setting and the paper."""
-    study_recs = load_records(tier, root=study_root(study))
+def study_bracket(study: str, config, tier: str = "x4",
+                  physics_version: int | None = None) -> dict:
+    """A configuration's bracket under a numerical study on top of ``physics_version``
+    (default: the pipeline's), under that version's frozen setting, and the paper's."""
+    study_recs = load_records(tier, root=study_root(study), physics_version=physics_version)
+    base = load_records(tier, physics_version=physics_version)
     return dict(study=lattice_bracket(study_recs, config).describe(),
-                frozen=lattice_bracket(load_records(tier), config).describe(),
+                frozen=lattice_bracket(base, config).describe(),
                 paper=published_brackets()[config].describe())
 
 

@@ -1,0 +1,100 @@
+"""The "what we found" boxes of the fidelity and performance chapters, worded from the
+numbers of replication.studies.findings (MyST Markdown, shown as a notebook output)."""
+from __future__ import annotations
+
+
+def _pm(text: str) -> str:
+    return text.replace("+-", "±")
+
+
+def _box(title: str, bullets) -> str:
+    body = "\n".join(f"- {b}" for b in bullets if b)
+    return f"```{{admonition}} {title}\n:class: tip\n{body}\n```\n"
+
+
+def _mm(x: float) -> str:
+    return f"{x:g} mm"
+
+
+def fidelity_box(f: dict) -> str:
+    """Four to five sentences: the reference threshold by spacing per version against the
+    paper, the lattice shift, the energy split's trend and the drop scenes."""
+    out = []
+    for r in f["reference"]:
+        v, c, two, fin = r["physics_version"], r["coarsest"], r["finest_two_sided"], r["finest"]
+        if c is None:
+            continue
+        s = (f"**Physics v{v}**: the reference threshold (10cm-6cm-35 %) falls from "
+             f"{_pm(c['ours'])} m/s at {_mm(c['spacing_mm'])} to {_pm(two['ours'])} at "
+             f"{_mm(two['spacing_mm'])}"
+             f"{' (quarter symmetry, axis-centred lattice)' if two['geometry'] == 'quarter' else ''}")
+        if two["spacing_mm"] == 2.6:
+            s += (f", {abs(two['minus_paper']):.2f} m/s {'below' if two['minus_paper'] < 0 else 'above'}"
+                  f" the paper's {_pm(f['paper'])} at the same spacing")
+        else:
+            s += f", {two['minus_paper']:+.2f} m/s from the paper's {_pm(f['paper'])} (at 2.6 mm)"
+        if fin["spacing_mm"] < two["spacing_mm"]:
+            s += f"; the finest run so far, at {_mm(fin['spacing_mm'])}, gives v_th {_pm(fin['ours'])}"
+        if r["crossing_mm"]:
+            a, b = r["crossing_mm"]
+            s += f"; it crosses the paper's value between {_mm(a)} and {_mm(b)}"
+        out.append(s + ".")
+    out.append("At φ = 35 % resolution moves the threshold more than any physics choice we "
+               "tried, so a verdict judged at 10.4 mm says little about the paper's 2.6 mm.")
+    cs = f["centred_shift"]
+    if cs:
+        out.append(f"The axis-centred lattice that quarter symmetry needs shifts v_th by "
+                   f"{cs['shift']:+.2f} ± {cs['err']:.2f} m/s against the paper's corner "
+                   f"lattice at {_mm(cs['spacing_mm'])} ({cs['physics']}): within the bisection.")
+    av = f["av_share"]
+    if av:
+        out.append(f"Artificial viscosity takes {100 * av['coarse']:.0f} % of the collision "
+                   f"energy in the runs that bracket the reference threshold at "
+                   f"{_mm(av['coarse_mm'])} and {100 * av['fine']:.0f} % at {_mm(av['fine_mm'])} "
+                   "(v3); nearly all the rest is plastic work. The coarser the lattice, the "
+                   "more the viscosity dissipates, and the stickier the aggregates.")
+    d = f["drop"]
+    if d:
+        out.append(f"The drop at φ ≥ 37 % is absent: at {_mm(d['spacing_mm'])} (v{d['physics_version']}) "
+                   f"{d['ours_gain']} of {d['scenes']} drop scenes gain mass, "
+                   f"{d['paper_class_agrees']} of the {d['with_paper_row']} with a paper row "
+                   f"fall in the paper's class, and no run compacts past φ = {d['phi_max']:.3f}.")
+    return _box("What we found", out)
+
+
+def performance_box(p: dict) -> str:
+    """The cost per run per tier, the 2.6 mm reference run in both solvers, the early stop's
+    validation, the step throughput and where a step goes, the price of v5's step."""
+    out = []
+    if p["costs"]:
+        out.append("A run costs (median wall time, physics v3) " + ", ".join(
+            f"{c['wall_s_median']:,} s at {_mm(c['spacing_mm'])} ({c['runs']} runs)"
+            for c in p["costs"]) + ".")
+    w = {r["solver"]: r for r in p["reference_wall"]}
+    if "full 3-D" in w and "quarter" in w:
+        f3, q = w["full 3-D"], w["quarter"]
+        out.append(f"The reference run at the paper's 2.6 mm takes {f3['wall_min']:.1f} min in "
+                   f"full 3-D and {q['wall_min']:.1f} min in quarter symmetry "
+                   f"({q['speedup']:.2f}× faster; 2 threads, to its decision).")
+    e = p["early_stop"]
+    if e:
+        out.append(f"The early stop (kinetic energy below 10⁻⁵ E_init for 0.05 s) decides "
+                   f"{e['decided']} of {e['growth_runs']} growth runs among {e['runs']} "
+                   f"full-length runs (v2) with {e['false_decisions']} wrong decisions, "
+                   f"{e['speed_up']:.2f}× less wall time on that set.")
+    c, pr = p["cube"], p["profile"]
+    if c:
+        out.append(f"The step runs at {c['updates_per_s'] / 1e6:.2f} × 10⁶ particle-updates/s "
+                   f"on 2 threads (64,000-particle cube; {c['pysph_ratio']:.1f}× PySPH's "
+                   "elastic-solid step), short of the 4 × 10⁶ goal"
+                   + (f"; at 2.6 mm the pair loop is {100 * pr['pair_loop']:.0f} % of a step and "
+                      f"the neighbour rebuild {100 * pr['rebuild']:.0f} %" if pr else "") + ".")
+    if p["block_steps"]:
+        out.append(f"Individual (block) time steps could save at most {p['block_steps']:.2f}×: "
+                   "the compacted material that sets the step is most of the body.")
+    s3, s5 = p["steps"].get("3"), p["steps"].get("5")
+    if s3 and s5:
+        out.append(f"Physics v5's smaller step costs {s5['steps'] / s3['steps']:.2f}× v3's steps "
+                   f"on the {s3['scenarios']} CI collisions ({s5['steps']:,} against "
+                   f"{s3['steps']:,}).")
+    return _box("What we found", out)
