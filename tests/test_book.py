@@ -229,3 +229,15 @@ def test_findings_chapters_are_short():
         assert size["words"] <= 1200, (name, size)
         assert size["tables"] <= 4, (name, size)
         assert 2 <= size["figures"] <= 3, (name, size)
+
+
+def test_every_figure_has_a_caption():
+    """Each figure a chapter draws is followed, in the same cell, by its "Figure n." caption."""
+    from porosph.report import book
+    for name in book.chapters():
+        for i, c in enumerate(_page(name).cells):
+            outs = c.get("outputs", [])
+            figures = sum("image/png" in o.get("data", {}) for o in outs)
+            captions = sum(o.get("data", {}).get("text/markdown", "").startswith("**Figure ")
+                           for o in outs)
+            assert figures <= captions, f"{name}, cell {i}: {figures} figures, {captions} captions"
