@@ -18,4 +18,4 @@ from .lattices import (  # noqa: F401
     centred_lattice_shift, lattice_ladder, ladder_trend, lattice_shifts)
 from .drop import (  # noqa: F401
     DROP_PHIS, DROP_SPEEDS, DROP_COLUMNS, drop_scenes, drop_scene_summary,
-    FINEST_FIRST, fragmenting_record, render_snapshots)
+    FINEST_FIRST, fragment_count, fragmenting_record, render_snapshots)

@@ -75,18 +75,30 @@ def drop_scene_summary(phis=DROP_PHIS, speeds=DROP_SPEEDS, columns=DROP_COLUMNS,
 FINEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4", "a1")
 
 
-def fragmenting_record(sc, tiers=FINEST_FIRST, versions=None):
-    """The finest-tier record of scenario ``sc`` that fragments (no growth), as
-    (tier, physics version, record), or (None, None, None) when none does: a fragment
-    histogram of a run that grew is one bar at the target's filling factor."""
+def fragment_count(rec: dict) -> int:
+    """The number of fragments in a record's filling-factor histogram."""
+    return int(sum(rec.get("phi_histograms", {}).get("number", [])))
+
+
+def fragmenting_record(sc, tiers=FINEST_FIRST, versions=None, min_fragments: int = 10):
+    """The finest-tier record of scenario ``sc`` that fragments (no growth) into at least
+    ``min_fragments`` fragments (else the fragmenting record with the most, the finer tier
+    first among equals), as (tier, physics version, record), or (None, None, None) when
+    none fragments: a fragment histogram of a run that grew is one bar at the target's
+    filling factor, and one of two or three fragments says little about a distribution."""
     from ...physics import PHYSICS_VERSION
     versions = versions or tuple(dict.fromkeys((PHYSICS_VERSION, 2)))
+    found = []
     for t in tiers:
         for v in versions:
             r = load_records(t, physics_version=v).get(sc)
             if r is not None and r.get("status") == "ok" and r.get("growth") is False:
-                return t, v, r
-    return None, None, None
+                if fragment_count(r) >= min_fragments:
+                    return t, v, r
+                found.append((t, v, r))
+    if not found:
+        return None, None, None
+    return max(found, key=lambda f: fragment_count(f[2]))  # max keeps the first (finest)
 
 
 def render_snapshots(scenes, tier, simulate: bool = False, versions=None):
