@@ -32,20 +32,19 @@ def strengths_figure(phi=None, ax=None):
     return fig
 
 
-def _bracket(ax, x, v_grow, v_frag, color, marker, filled, label):
+def _bracket(ax, x, v_grow, v_frag, color, marker, filled, label, ms=6.0, alpha=1.0,
+             mew=1.0):
     """One threshold: midpoint with half-gap error bar, or an arrow for a one-sided limit
     (up: only growth seen, the threshold lies above; down: only fragmentation)."""
     face = color if filled else "white"
+    kw = dict(fmt=marker, color=color, mfc=face, ms=ms, alpha=alpha, mew=mew, label=label)
     if v_grow is not None and v_frag is not None:
         mid, err = 0.5 * (v_grow + v_frag), 0.5 * (v_frag - v_grow)
-        ax.errorbar([x], [mid], yerr=[err], fmt=marker, color=color, mfc=face, capsize=3,
-                    label=label)
+        ax.errorbar([x], [mid], yerr=[err], capsize=3, **kw)
     elif v_grow is not None:
-        ax.errorbar([x], [v_grow], yerr=[[0], [0.12 * v_grow]], lolims=[True], fmt=marker,
-                    color=color, mfc=face, label=label)
+        ax.errorbar([x], [v_grow], yerr=[[0], [0.12 * v_grow]], lolims=[True], **kw)
     elif v_frag is not None:
-        ax.errorbar([x], [v_frag], yerr=[[0.12 * v_frag], [0]], uplims=[True], fmt=marker,
-                    color=color, mfc=face, label=label)
+        ax.errorbar([x], [v_frag], yerr=[[0.12 * v_frag], [0]], uplims=[True], **kw)
 
 
 def group_label(field: str, value) -> str:
@@ -62,14 +61,40 @@ def group_label(field: str, value) -> str:
 TIER_MARKERS = {"x4": "o", "x3": "v", "x2": "D", "x1.5": "P", "x1": "*", "a1": "X"}
 
 
+#: what a threshold figure's marker sizes mean (for its caption)
+LEAD_NOTE = ("large markers: each configuration at its finest 3-D spacing; small and light: "
+             "its coarser tiers and the fast mode")
+
+
+def _has_ours(c) -> bool:
+    return c["ours_v_grow"] is not None or c["ours_v_frag"] is not None
+
+
+def finest_3d_tiers(tiers_configs, x, groups) -> dict:
+    """{(x value, group key): tier} of the finest 3-D tier that has a threshold (two- or
+    one-sided) of each configuration among (tier, compare() configurations) pairs."""
+    from ..replication.tiers import TIERS, tier_geometry
+    lead = {}
+    for t, confs in tiers_configs:
+        if tier_geometry(t) != "3d":
+            continue
+        for c in confs:
+            k = (c[x], tuple(c[g] for g in groups))
+            if _has_ours(c) and (k not in lead or TIERS[t] < TIERS[lead[k]]):
+                lead[k] = t
+    return lead
+
+
 def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None,
                       xlabel=None, offset=0.08, series=(), tier_label=None, styles=None):
     """Threshold velocities against ``x`` for the configurations of :func:`compare`: the
     published bracket (filled, the paper's marker of each group) beside ours (open, shifted
     by ``offset`` in x).  ``series`` (replication.tier_series): ours at further tiers, one
-    marker per tier (TIER_MARKERS), each shifted a further 0.6 ``offset``; ``tier_label``
-    names the tier of ``configs`` in the legend (below the axes); ``styles``: {group key:
-    (colour, marker)} where the paper's figure fixes them."""
+    marker per tier (TIER_MARKERS), each shifted a further 0.6 ``offset``.  Each
+    configuration leads with its finest 3-D tier (large, full colour); its other tiers
+    and the fast mode are drawn small and light.  ``tier_label``: the tier of ``configs``
+    (legend, below the axes); ``styles``: {group key: (colour, marker)} where the paper's
+    figure fixes them."""
     fig, ax = _axes(ax, figsize=(8, 5.2))
     rows = [c for c in configs if select is None or select(c)]
     # descending, so that phi = 35, 25, 15 % get black squares, red triangles, blue circles
@@ -80,6 +105,15 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
     style = {key: (colors[k % len(colors)], markers[k % len(markers)])
              for k, key in enumerate(keys)}
     style.update({k: v for k, v in (styles or {}).items() if k in style})
+    lead = finest_3d_tiers([(tier_label, rows)] if tier_label else [], x, groups)
+    lead_s = finest_3d_tiers([(tier_label, rows)] * bool(tier_label)
+                             + [(s["tier"], s["configs"]) for s in series], x, groups)
+    lead = lead_s or lead
+
+    def look(c, t):
+        big = lead.get((c[x], tuple(c[g] for g in groups))) == t
+        return dict(ms=9.0, alpha=1.0, mew=1.6) if big else dict(ms=5.0, alpha=0.35, mew=1.0)
+
     ours_name = f"porosph {tier_label}" if tier_label else "porosph"
     for key in keys:
         col, mk = style[key]
@@ -91,9 +125,11 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
             _bracket(ax, c[x], c["published_v_grow"], c["published_v_frag"], col, mk, True,
                      f"paper {name}" if first_p else None)
             first_p = False
-            if c["ours_v_grow"] is not None or c["ours_v_frag"] is not None:
+            if _has_ours(c):
                 _bracket(ax, c[x] + offset, c["ours_v_grow"], c["ours_v_frag"], col, mk,
-                         False, f"{ours_name} {name}" if first_o else None)
+                         False, None, **look(c, tier_label))
+                if first_o:
+                    ax.plot([], [], mk, color=col, mfc="white", label=f"{ours_name} {name}")
                 first_o = False
     tiers = list(dict.fromkeys(s["tier"] for s in series))
     for s in series:
@@ -106,10 +142,13 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
             if key not in style or (select is not None and not select(c)):
                 continue
             _bracket(ax, c[x] + offset * (1 + 0.6 * (k + 1)), c["ours_v_grow"], c["ours_v_frag"],
-                     style[key][0], mk, False, None)
+                     style[key][0], mk, False, None, **look(c, s["tier"]))
             if first:  # one legend entry per tier, in grey
                 ax.plot([], [], mk, color="0.4", mfc="white", label=label)
                 first = False
+    if lead:
+        ax.plot([], [], "o", color="0.2", mfc="white", ms=9, mew=1.6,
+                label="large: finest 3-D spacing of each")
     ax.set_xlabel(xlabel or x)
     ax.set_ylabel("threshold velocity v_th [m/s]")
     ax.legend(fontsize=9, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.13),
