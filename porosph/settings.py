@@ -30,7 +30,9 @@ class NumericalSettings:
     (0 = off); gradient_correction: the kernel-gradient (tensorial) correction, see
     correction.correction_half; av_sound: the sound speed in the artificial viscosity,
     'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
-    (the group code's for the Sirono EOS)."""
+    (the group code's for the Sirono EOS); av_length: the length l in the viscosity's
+    mu_ij = l v.r/(r^2 + 0.01 l^2) in units of h (1: Monaghan's, the frozen setting; 2: the
+    kernel support, the group code's convention for the cubic spline)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -42,6 +44,7 @@ class NumericalSettings:
     approach_cfl: float = 0.0
     gradient_correction: bool = False
     av_sound: str = "longitudinal"
+    av_length: float = 1.0
 
     def __post_init__(self):
         if self.kernel not in KERNEL_NAMES:
@@ -53,7 +56,8 @@ class NumericalSettings:
             raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
         for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),
                              ("beta", 0.0, 20.0), ("cfl", 1e-3, 1.0), ("skin", 0.0, 1.0),
-                             ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0)):
+                             ("artificial_stress", 0.0, 1.0), ("approach_cfl", 0.0, 1.0),
+                             ("av_length", 0.5, 4.0)):
             val = getattr(self, name)
             if isinstance(val, bool) or not isinstance(val, Real):
                 raise TypeError(f"{name}={val!r} must be a number in [{lo}, {hi}]")

@@ -198,7 +198,11 @@ class _Run:
         loop = load_checkpoint(self.ckpt, self.integ)
         same = json.loads(json.dumps(dict(settings=self.rec["settings"],
                                           material=asdict(self.material))))
-        if loop["name"] != self.rec["name"] or {k: loop[k] for k in same} != same:
+        # a setting added after the checkpoint was written ran at its default there
+        saved = dict(loop)
+        saved["settings"] = {**json.loads(json.dumps(asdict(NumericalSettings()))),
+                             **loop["settings"]}
+        if loop["name"] != self.rec["name"] or {k: saved[k] for k in same} != same:
             raise ValueError(f"checkpoint {self.ckpt} is of {loop['name']} with other settings "
                              f"or material, not of {self.rec['name']}")
         self.history, self.decided = loop["history"], loop["decided"]

@@ -75,13 +75,14 @@ def planar_norm_factor(h: float, kind: int) -> float:
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates_axisym(D, src, image, s, mu, csig, offsets, nbrs, h, kind, alpha, beta, inv_h4,
+def rates_axisym(D, src, image, s, mu, csig, offsets, nbrs, h, kind, alpha, beta, lav, inv_h4,
                  r_floor, compatible, acc, drho, ds, du_stress, du_av, vsig):
     """Time derivatives of the real rings (see the module docstring) from the packed sorted
     ring+ghost rows D (MASS holds the planar mass; ``image`` 0: the ring itself) over a
     full neighbour list."""
     supp2 = 4.0 * h * h
-    eps2 = 0.01 * h * h
+    hav = lav * h  # the viscosity's length (NumericalSettings.av_length)
+    eps2 = 0.01 * hav * hav
     hinv = 1.0 / h
     tiny2 = 1e-24 * h * h
     for k0 in nb.prange(src.shape[0]):
@@ -106,7 +107,7 @@ def rates_axisym(D, src, image, s, mu, csig, offsets, nbrs, h, kind, alpha, beta
             if r2 >= supp2:
                 continue
             gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = equations.pair_terms(
-                D, k0, j, dx, 0.0, dz, r2, h, hinv, inv_h4, tiny2, eps2, kind, alpha, beta)
+                D, k0, j, dx, 0.0, dz, r2, h, hinv, inv_h4, tiny2, eps2, kind, alpha, beta, hav)
             mj = D[j, MASS]
             vg = wx * gx + wz * gz
             dr += mj * vg
@@ -201,6 +202,6 @@ class AxisymIntegrator(GhostIntegrator):
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
         rates_axisym(self._Dc, self._src, self._image, self._s_y, self._mu, self.csig,
                      self.nlist.offsets, self.nlist.indices, self.h, self.kind, st.alpha,
-                     st.beta, self._inv_h4,
+                     st.beta, st.av_length, self._inv_h4,
                      self._r_floor, self.compatible, self.acc, self.drho, self.ds, self.dus,
                      self.dua, self.vsig)

@@ -43,12 +43,12 @@ def cuda_module():
     return cuda
 
 
-def _rates_kernel(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
+def _rates_kernel(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta, lav,
                   acc, drho, ds, du_stress, du_av, vsig):
     i = cuda.grid(1)
     if i < D.shape[0]:
         equations.rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha,
-                            beta, acc, drho, ds, du_stress, du_av, vsig, i)
+                            beta, lav, acc, drho, ds, du_stress, du_av, vsig, i)
 
 
 def _correction_kernel(D, offsets, nbrs, h, kind, C):
@@ -106,7 +106,7 @@ class GpuIntegrator(Integrator):
                                                    self.dua, self.vsig)]
         self._rates_kernel[blocks, THREADS_PER_BLOCK](
             d_D, d_s, d_mu, d_c, d_C, corrected, self._d_offsets, self._d_nbrs, self.h,
-            self.kind, st.alpha, st.beta, *out)
+            self.kind, st.alpha, st.beta, st.av_length, *out)
         for host, dev in zip((self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig),
                              out):
             dev.copy_to_host(host)

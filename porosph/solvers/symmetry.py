@@ -247,11 +247,13 @@ class MirrorIntegrator(GhostIntegrator):
         if half:  # ghost rows accumulate too (their pairs with particles); they are dropped
             equations.rates_half(self._Dc, self._sc, self._muc, self._csc, self._Cc,
                                  corrected, offs, nbrs, self._bounds, self._reach, self.h,
-                                 self.kind, st.alpha, st.beta, self._buf, o["acc"],
+                                 self.kind, st.alpha, st.beta, st.av_length, self._buf,
+                                 o["acc"],
                                  o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"])
         else:
             equations.rates(self._Dc, self._sc, self._muc, self._csc, self._Cc, corrected,
-                            offs, nbrs, self.h, self.kind, st.alpha, st.beta, o["acc"],
+                            offs, nbrs, self.h, self.kind, st.alpha, st.beta, st.av_length,
+                            o["acc"],
                             o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"], real)
         rr = self._real_row
         self.acc[:] = o["acc"][rr]

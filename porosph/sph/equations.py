@@ -63,13 +63,15 @@ def pack_row(D, i, x, v, m, rho, p, s, c):
 
 
 @nb.njit(cache=True, inline="always", fastmath=True)
-def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta):
+def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta, hav):
     """Kernel gradient g = grad_i W_ij, relative velocity w = v_i - v_j, the stress part
     f = (tau_i + tau_j) . g and the artificial viscosity Pi_ij of one interacting pair.
 
     Pi_ij = (-alpha cbar mu_ij + beta mu_ij^2)/rhobar (Monaghan 1992) with the branch-free
-    mu_ij = h min(w.r, 0)/(r^2 + 0.01 h^2); 1/rhobar is the pair mean of 1/rho (equal to
-    2nd order in the density contrast, one division less per pair)."""
+    mu_ij = l min(w.r, 0)/(r^2 + eps2), l = ``hav`` the viscosity's length and eps2 =
+    0.01 l^2 (l = h: Monaghan's; l = 2h, the kernel support: the group code's); 1/rhobar is
+    the pair mean of 1/rho (equal to 2nd order in the density contrast, one division less
+    per pair)."""
     # one sqrt and one division give r/h and h/r; coincident particles (r = 0) have a zero
     # separation vector, so any finite F gives a zero gradient
     rinv = 1.0 / math.sqrt(max(r2, tiny2))
@@ -89,14 +91,14 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     fx = sxx * gx + sxy * gy + sxz * gz
     fy = sxy * gx + syy * gy + syz * gz
     fz = sxz * gx + syz * gy + szz * gz
-    muij = h * min(wx * dx + wy * dy + wz * dz, 0.0) / (r2 + eps2)
+    muij = hav * min(wx * dx + wy * dy + wz * dz, 0.0) / (r2 + eps2)
     pi_ij = (-0.5 * alpha * (D[i, SOUND] + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
         D[i, INVRHO] + D[j, INVRHO])
     return gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, -muij
 
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
-def rates(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
+def rates(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta, lav,
           acc, drho, ds, du_stress, du_av, vsig, active):
     """Evaluate all time derivatives from the packed state D (see :func:`pack_row`) over a
     full neighbour list (gather form: each pair visited from both sides).
@@ -111,16 +113,17 @@ def rates(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
     for i in nb.prange(D.shape[0]):
         if active[i]:
             rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
-                      acc, drho, ds, du_stress, du_av, vsig, i)
+                      lav, acc, drho, ds, du_stress, du_av, vsig, i)
 
 
 @nb.njit(cache=True, inline="always", fastmath=True)
-def rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
+def rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta, lav,
               acc, drho, ds, du_stress, du_av, vsig, i):
     """The derivatives of particle i over its full neighbour row (see :func:`rates`): one
     gather loop without writes to other rows, so it runs as one GPU thread as well."""
     supp2 = 4.0 * h * h
-    eps2 = 0.01 * h * h
+    hav = lav * h  # the viscosity's length (NumericalSettings.av_length)
+    eps2 = 0.01 * hav * hav
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
@@ -151,7 +154,7 @@ def rates_row(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, beta,
         if r2 >= supp2:
             continue
         gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
-            D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
+            D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta, hav)
         # gradients of the i-side sums and of the viscosity (equal unless corrected)
         gix, giy, giz, gbx, gby, gbz = gx, gy, gz, gx, gy, gz
         if corrected:
@@ -244,7 +247,7 @@ def chunk_reach(offsets, nbrs, bounds):
 
 @nb.njit(parallel=True, cache=True, fastmath=True)
 def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, kind, alpha,
-               beta, buf, acc, drho, ds, du_stress, du_av, vsig):
+               beta, lav, buf, acc, drho, ds, du_stress, du_av, vsig):
     """Same derivatives as :func:`rates` from a half list (each pair once, j > i).
 
     Every pair term is computed once and added to i and, with the opposite sign where the
@@ -257,7 +260,8 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, ki
     n = D.shape[0]
     nchunk = bounds.shape[0] - 1
     supp2 = 4.0 * h * h
-    eps2 = 0.01 * h * h
+    hav = lav * h  # the viscosity's length (NumericalSettings.av_length)
+    eps2 = 0.01 * hav * hav
     hinv = 1.0 / h
     inv_h5 = hinv ** 5
     tiny2 = 1e-24 * h * h
@@ -293,7 +297,7 @@ def rates_half(D, s, mu, csig, C, corrected, offsets, nbrs, bounds, reach, h, ki
                 if r2 >= supp2:
                     continue
                 gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, mmu = pair_terms(
-                    D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta)
+                    D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alpha, beta, hav)
                 mj = D[j, MASS]
                 vg = wx * gx + wy * gy + wz * gz
                 wxgx = wx * gx

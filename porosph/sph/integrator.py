@@ -268,7 +268,8 @@ class Integrator:
                                           self.h, self.kind, self._all_rows, self._C)
             equations.rates(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                             self.nlist.offsets, self.nlist.indices, self.h, self.kind,
-                            st.alpha, st.beta, self.acc, self.drho, self.ds, self.dus,
+                            st.alpha, st.beta, st.av_length, self.acc, self.drho, self.ds,
+                            self.dus,
                             self.dua, self.vsig, self._all_rows)
             self._artificial_stress()
             return
@@ -288,7 +289,8 @@ class Integrator:
         equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                              self.nlist.offsets, self.nlist.indices, self._bounds,
                              self._reach, self.h,
-                             self.kind, st.alpha, st.beta, self._buf, self.acc, self.drho,
+                             self.kind, st.alpha, st.beta, st.av_length, self._buf, self.acc,
+                             self.drho,
                              self.ds, self.dus, self.dua, self.vsig)
         self._artificial_stress()
 

@@ -1,0 +1,187 @@
+"""The dissipation study: which unstated numerical choice makes φ <= 25 % too sticky.
+
+One numerical choice changed at a time on top of the newest frozen version (v5), at 7.8 mm
+(x3), where a bisection costs about half an hour: v_th of the 10cm-6cm families at 15, 25
+and 35 % to +-0.5 m/s, the outcome of three drop scenes, the energy split of the runs that
+bracket each threshold and the cost per step.  The variants (NumericalSettings fields):
+
+- ``av_support``: the viscosity on the kernel support, mu = 2h v.r/(r^2 + 0.04 h^2), the
+  group code's length convention (``av_length=2``);
+- ``h1.0``, ``h1.5``: the smoothing length 1.0 and 1.5 lattice spacings instead of 1.2.
+
+Records: ``data/study/dissipation/<variant>/x3/p5/``; the frozen setting's own thresholds
+are the tier records of v5 (and, for the reference case, the time-step study's, which ran
+the same numerics before v5 was frozen).
+"""
+from __future__ import annotations
+
+from .published import Bracket, Scenario, bracket_of
+from .records import lattice_records, load_records, study_root
+
+BASE_VERSION = 5
+TIER = "x3"
+
+#: (phi, R_t [m], R_p [m]) of each family
+FAMILIES = {"10cm-6cm-15%": (0.15, 0.10, 0.06), "10cm-6cm-25%": (0.25, 0.10, 0.06),
+            "10cm-6cm-35%": (0.35, 0.10, 0.06)}
+
+#: the drop scenes (the paper: no growth)
+DROP_SCENES = (Scenario(0.40, 0.10, 0.06, 2.0), Scenario(0.45, 0.10, 0.06, 2.5),
+               Scenario(0.50, 0.10, 0.06, 2.5))
+
+#: NumericalSettings overrides of each variant
+VARIANTS = {"av_support": {"av_length": 2.0}, "h1.0": {"h_factor": 1.0},
+            "h1.5": {"h_factor": 1.5}}
+
+
+def check_variant(variant: str) -> str:
+    if variant not in VARIANTS:
+        raise ValueError(f"variant={variant!r} is unknown; valid: {sorted(VARIANTS)}")
+    return variant
+
+
+def check_family(family: str) -> str:
+    if family not in FAMILIES:
+        raise ValueError(f"family={family!r} is unknown; valid: {sorted(FAMILIES)}")
+    return family
+
+
+def variant_root(variant: str):
+    return study_root(f"dissipation/{check_variant(variant)}")
+
+
+def frozen_records() -> dict:
+    """The frozen setting's records at the study tier (v5's, with the time-step study's
+    runs of the same numerics)."""
+    from .timestep import version_records
+    return version_records(TIER, BASE_VERSION)
+
+
+def records(variant: str | None) -> dict:
+    """A variant's records (None: the frozen setting's)."""
+    if variant is None:
+        return frozen_records()
+    return load_records(TIER, variant_root(variant), BASE_VERSION)
+
+
+def family_bracket(family: str, variant: str | None) -> Bracket:
+    return bracket_of([(s.v, bool(r["growth"])) for s, r in
+                       lattice_records(records(variant), FAMILIES[check_family(family)]).items()])
+
+
+def bisect_variant(family: str, variant: str, tol: float = 0.5, threads: int = 1,
+                   max_runs: int = 8, checkpoint: bool = True) -> dict:
+    """v_th of a family under a variant to +-tol, seeded at the frozen setting's threshold
+    +-tol (widened by 2 tol, 4 tol, ...); recorded runs are reused and each run
+    checkpoints, so a killed bisection resumes mid-run."""
+    from .runs import bisect_threshold
+    check_variant(variant)
+    b = family_bracket(family, None)
+    if b.v_th is None:
+        raise ValueError(f"{family} has no two-sided threshold of the frozen setting at "
+                         f"{TIER} to seed the bisection from: bisect it first")
+    seed = Bracket(round(b.v_th - tol, 2), round(b.v_th + tol, 2))
+    return bisect_threshold(FAMILIES[family], TIER, tol=tol, root=variant_root(variant),
+                            bracket=seed, max_runs=max_runs, threads=threads,
+                            checkpoint=checkpoint, settings=VARIANTS[variant],
+                            physics_version=BASE_VERSION, step=2 * tol)
+
+
+def run_drop_scenes(variant: str, threads: int = 1, checkpoint: bool = True) -> list[dict]:
+    """The drop scenes under a variant (recorded runs are reused)."""
+    from .runs import run_scenario
+    have = records(check_variant(variant))
+    return [have.get(sc) or run_scenario(sc, TIER, variant_root(variant), threads,
+                                         settings=VARIANTS[variant], checkpoint=checkpoint,
+                                         physics_version=BASE_VERSION)
+            for sc in DROP_SCENES]
+
+
+def energy_split(recs) -> dict | None:
+    """Mean fractions of E_init (centre-of-mass frame) over records: viscous, plastic,
+    elastic and kinetic at the decision."""
+    recs = [r for r in recs if r is not None and r.get("status") == "ok"]
+    if not recs:
+        return None
+    keys = {"viscous": "artificial_viscosity", "plastic": "plastic", "elastic": "elastic",
+            "kinetic": "kinetic_cm_frame"}
+    return {k: sum(r["energy"][e] / r["E_init"] for r in recs) / len(recs)
+            for k, e in keys.items()}
+
+
+def _bracketing(recs, config):
+    runs = sorted(lattice_records(recs, config).values(), key=lambda r: r["scenario"]["v"])
+    grow = [r for r in runs if r["growth"]]
+    frag = [r for r in runs if not r["growth"]]
+    return [grow[-1] if grow else None, frag[0] if frag else None], runs
+
+
+def table(variants=tuple(VARIANTS)) -> list[dict]:
+    """One row per (family, setting) with records: the bracket, its shift against the
+    frozen setting's, the energy split of the two bracketing runs, the runs, and the cost
+    per step (median wall time per step of its runs, ms)."""
+    import numpy as np
+    rows = []
+    frozen = {f: family_bracket(f, None) for f in FAMILIES}
+    for fam, config in FAMILIES.items():
+        for variant in (None, *variants):
+            recs = records(variant)
+            near, runs = _bracketing(recs, config)
+            if not runs:
+                continue
+            b = bracket_of([(r["scenario"]["v"], bool(r["growth"])) for r in runs])
+            f0 = frozen[fam]
+            rows.append(dict(
+                family=fam, variant=variant or "frozen (v5)", ours=b.describe(), v_th=b.v_th,
+                err=b.err, dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None,
+                runs=len(runs), energy=energy_split(near),
+                ms_per_step=float(np.median([1e3 * r["wall_s"] / r["steps"] for r in runs]))))
+    return rows
+
+
+def drop_table(variants=tuple(VARIANTS)) -> list[dict]:
+    """The drop scenes per setting: outcome, m1/m_t and the largest filling factor."""
+    rows = []
+    for variant in (None, *variants):
+        recs = records(variant)
+        for sc in DROP_SCENES:
+            r = recs.get(sc)
+            if r is None or r.get("status") != "ok":
+                continue
+            h = r.get("history", {})
+            rows.append(dict(scenario=sc.name, variant=variant or "frozen (v5)",
+                             growth=bool(r["growth"]), m1_over_mt=r["m1"] / r["m_t"],
+                             phi_max=max(h["phi_max"]) if h.get("phi_max") else None))
+    return rows
+
+
+#: (family or drop scenes, variant) in the order they run: the stickiest family first
+STUDY = tuple((f, v) for v in VARIANTS for f in ("10cm-6cm-25%", "10cm-6cm-15%",
+                                                  "10cm-6cm-35%", "drop"))
+
+
+def _job(job):
+    fam, variant = job
+    if fam == "drop":
+        return job, run_drop_scenes(variant)
+    return job, bisect_variant(fam, variant)
+
+
+def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
+    """Every (family, variant) job of ``jobs`` on a process pool of ``workers`` (one numba
+    thread each); finished runs are reused, so a killed study resumes.  All jobs are
+    checked before the first run."""
+    import multiprocessing as mp
+    from tqdm import tqdm
+    for fam, variant in jobs:
+        check_variant(variant)
+        if fam != "drop":
+            check_family(fam)
+    out = []
+    with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool, \
+            tqdm(total=len(jobs), desc="dissipation study", unit="job",
+                 disable=not progress) as bar:
+        for job, res in pool.imap_unordered(_job, list(jobs)):
+            out.append((job, res))
+            bar.update()
+    return out

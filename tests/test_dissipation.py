@@ -1,0 +1,51 @@
+"""The dissipation study's run control: bad jobs refused before any run, seeds from the
+frozen setting's records, variants that are valid settings of the base version."""
+import pytest
+
+from porosph.physics import frozen_settings
+from porosph.replication import dissipation as d
+from porosph.replication.published import Bracket
+
+
+def test_every_variant_is_a_valid_setting_changing_one_field():
+    base = frozen_settings(d.BASE_VERSION)
+    for name, over in d.VARIANTS.items():
+        st = frozen_settings(d.BASE_VERSION, **over)
+        changed = [k for k in base.__dict__ if getattr(st, k) != getattr(base, k)]
+        assert changed == list(over), name
+
+
+def test_unknown_jobs_are_refused_before_any_run(monkeypatch):
+    ran = []
+    monkeypatch.setattr(d, "_job", lambda job: ran.append(job))
+    with pytest.raises(ValueError, match="variant='weak'.*valid"):
+        d.run_study([("10cm-6cm-25%", "h1.0"), ("10cm-6cm-25%", "weak")], progress=False)
+    with pytest.raises(ValueError, match="family='10cm-6cm-99%'.*valid"):
+        d.run_study([("10cm-6cm-99%", "h1.0")], progress=False)
+    assert ran == []
+
+
+def test_a_family_without_a_frozen_threshold_is_refused(monkeypatch):
+    monkeypatch.setattr(d, "family_bracket", lambda f, v: Bracket(None, 12.0))
+    with pytest.raises(ValueError, match="no two-sided threshold"):
+        d.bisect_variant("10cm-6cm-15%", "h1.0")
+
+
+def test_the_bisection_is_seeded_at_the_frozen_threshold(monkeypatch):
+    seen = {}
+    monkeypatch.setattr(d, "family_bracket", lambda f, v: Bracket(16.5, 17.5))
+    import porosph.replication.runs as runs
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: seen.update(k) or {})
+    d.bisect_variant("10cm-6cm-25%", "av_support")
+    assert seen["bracket"] == Bracket(16.5, 17.5)
+    assert seen["settings"] == {"av_length": 2.0}
+    assert seen["physics_version"] == d.BASE_VERSION
+    assert str(seen["root"]).endswith("study/dissipation/av_support")
+
+
+def test_energy_split_means_the_fractions_of_the_bracketing_runs():
+    rec = lambda av: dict(status="ok", E_init=2.0, energy=dict(
+        artificial_viscosity=av, plastic=2.0 - av, elastic=0.0, kinetic_cm_frame=0.0))
+    e = d.energy_split([rec(1.0), rec(1.6), None])
+    assert e["viscous"] == pytest.approx(0.65) and e["plastic"] == pytest.approx(0.35)
+    assert d.energy_split([None]) is None
