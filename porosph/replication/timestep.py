@@ -280,15 +280,29 @@ def reference_ladder(tiers=("x4", "x3", "x2", "q2", "q1.5", "x1.5", "q1", "x1"),
     return rows
 
 
-def six_configurations(tier: str = "x4", versions=(3, 5)) -> list[dict]:
-    """The run-time-against-error chapter's six configurations (replication.pareto) at one
-    tier, one row per configuration and version: our bracket, the paper's, the runs and
-    the median wall time of a run (tier records of that version only)."""
+def six_configurations(tiers=("x4", "x3"), versions=(3, 5)) -> list[dict]:
+    """The run-time-against-error chapter's six configurations (replication.pareto) at each
+    tier, one row per configuration and version with runs: our bracket over all runs of
+    that version's numerics (:func:`version_records`), the paper's, the runs and the median
+    wall time of a run."""
+    import numpy as np
     from . import pareto
+    from .published import published_brackets
+    from .records import lattice_records
+    if isinstance(tiers, str):
+        tiers = (tiers,)
+    pub = published_brackets()
     rows = []
-    for v in versions:
-        for r in pareto.table(pareto.CONFIGS, [tier], physics_version=v):
-            rows.append(dict(config=r["config"], physics_version=v, tier=tier,
-                             ours=r["ours"], paper=r["published"], v_th=r["v_th"],
-                             runs=r["runs"], wall_run_median_s=r["wall_run_median_s"]))
+    for tier in tiers:
+        for v in versions:
+            recs = version_records(tier, v)
+            for c in pareto.CONFIGS:
+                mine = lattice_records(recs, c)
+                if not mine:
+                    continue
+                b = bracket_of([(s.v, bool(r["growth"])) for s, r in mine.items()])
+                rows.append(dict(config=pareto.config_name(c), physics_version=v, tier=tier,
+                                 ours=b.describe(), paper=pub[c].describe(), v_th=b.v_th,
+                                 runs=len(mine), wall_run_median_s=float(np.median(
+                                     [r["wall_s"] for r in mine.values()]))))
     return rows

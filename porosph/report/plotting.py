@@ -63,7 +63,7 @@ TIER_MARKERS = {"x4": "o", "x3": "v", "x2": "D", "x1.5": "P", "x1": "*", "a1": "
 
 #: what a threshold figure's marker sizes mean (for its caption)
 LEAD_NOTE = ("large markers: each configuration at its finest 3-D spacing; small and light: "
-             "its coarser tiers and the fast mode")
+             "its coarser tiers")
 
 
 def _has_ours(c) -> bool:
@@ -92,7 +92,7 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
     by ``offset`` in x).  ``series`` (replication.tier_series): ours at further tiers, one
     marker per tier (TIER_MARKERS), each shifted a further 0.6 ``offset``.  Each
     configuration leads with its finest 3-D tier (large, full colour); its other tiers
-    and the fast mode are drawn small and light.  ``tier_label``: the tier of ``configs``
+    (and the fast mode's, where given) are drawn small and light.  ``tier_label``: the tier of ``configs``
     (legend, below the axes); ``styles``: {group key: (colour, marker)} where the paper's
     figure fixes them."""
     fig, ax = _axes(ax, figsize=(8, 5.2))
