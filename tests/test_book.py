@@ -202,6 +202,11 @@ def test_findings_boxes_match_the_committed_records():
     assert fid[-1]["findings"] == json.loads(json.dumps(findings.fidelity(versions)))
     assert fid[-1]["ladder"] == json.loads(json.dumps(
         [r for r in ts.reference_ladder() if r["physics_version"] in versions]))
+    from porosph.replication import dissipation
+    dis = book.stamps(_page("fidelity"), "dissipation")
+    assert dis, "the fidelity page records no dissipation stamp"
+    assert dis[-1] == json.loads(json.dumps(dict(rows=dissipation.table(),
+                                                 drop=dissipation.drop_table())))
     perf = book.stamps(_page("performance"), "performance")
     assert perf, "the performance page records no stamp"
     assert perf[-1] == json.loads(json.dumps(findings.performance()))

@@ -132,3 +132,23 @@ def test_timestep_figure_has_one_panel_per_family():
     shown = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_title() for ax in shown] == [f"f{k}" for k in range(5)]
     assert fig.get_size_inches()[0] < 12  # at most three panels side by side
+
+
+def test_tornado_draws_each_variants_shift_and_the_gap_to_the_paper():
+    import pytest
+    from porosph.replication.published import Bracket
+    from porosph.report.plotting import tornado_figure
+    rows = [dict(family="A", variant="frozen (v5)", v_th=18.0, err=0.5, dv_th=0.0),
+            dict(family="A", variant="h1.0", v_th=16.0, err=0.5, dv_th=-2.0),
+            dict(family="A", variant="av_support", v_th=None, err=None, dv_th=None,
+                 v_grow=19.0, v_frag=None),
+            dict(family="B", variant="frozen (v5)", v_th=10.0, err=0.25, dv_th=0.0)]
+    fig = tornado_figure(rows, {"A": Bracket(10.0, 11.0), "B": Bracket(12.0, 12.5)})
+    a, b = fig.axes
+    bars = [p for p in a.patches if p.get_height() < 1.0 and p.get_width() != 0]
+    assert [round(p.get_width(), 6) for p in bars if p.get_y() > -1][:1] == [-2.0]
+    span = [p for p in a.patches if p.get_alpha() == 0.25][0]  # the gap: 10.5 - 18 +- 0.5
+    x0, w = span.get_x(), span.get_width()
+    assert (x0, x0 + w) == (pytest.approx(-8.0), pytest.approx(-7.0))
+    assert [t.get_text() for t in a.get_yticklabels()] == ["h1.0", "av_support"]
+    assert a.get_xlim()[1] > 1.0  # the one-sided point (grows at 19.0: +1.0) is on the axes

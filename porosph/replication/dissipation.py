@@ -133,7 +133,7 @@ def table(variants=tuple(VARIANTS)) -> list[dict]:
             f0 = frozen[fam]
             rows.append(dict(
                 family=fam, variant=variant or "frozen (v5)", ours=b.describe(), v_th=b.v_th,
-                err=b.err, dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None,
+                err=b.err, v_grow=b.v_grow, v_frag=b.v_frag, dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None,
                 runs=len(runs), energy=energy_split(near),
                 ms_per_step=float(np.median([1e3 * r["wall_s"] / r["steps"] for r in runs]))))
     return rows

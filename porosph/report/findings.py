@@ -53,6 +53,14 @@ def fidelity_box(f: dict) -> str:
                    f"{_mm(av['coarse_mm'])} and {100 * av['fine']:.0f} % at {_mm(av['fine_mm'])} "
                    "(v3); nearly all the rest is plastic work. The coarser the lattice, the "
                    "more the viscosity dissipates, and the stickier the aggregates.")
+    for ds in f.get("dissipation", []):
+        if ds["family"] == "10cm-6cm-35%":
+            continue  # the reference case is stated above
+        moved = "; ".join(f"{v['variant']} {v['dv_th']:+.2f}" for v in ds["variants"])
+        out.append(f"At 7.8 mm under v5, {ds['family']} has v_th {_pm(ds['frozen'])} m/s, "
+                   f"{ds['to_paper']:+.2f} from the paper's; one numerical choice changed at a "
+                   "time moves it by " + (moved + " m/s" if moved else
+                                          "— (no variant bisected yet)") + ".")
     d = f["drop"]
     if d:
         out.append(f"The drop at φ ≥ 37 % is absent: at {_mm(d['spacing_mm'])} (v{d['physics_version']}) "

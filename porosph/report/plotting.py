@@ -394,3 +394,49 @@ def timestep_figure(rows, families=None):
                fontsize=9, frameon=False)
     fig.tight_layout(rect=(0, 0.6 / (3.3 * nrow + 0.6), 1, 1))
     return fig
+
+
+def tornado_figure(rows, paper: dict):
+    """One panel per family of replication.dissipation.table() rows: the shift of v_th
+    against the frozen setting under each variant (bars, with the two brackets' half-widths
+    summed as error), and the shift that would reach the paper's value (shaded: the
+    paper's v_th minus the frozen one, +- the paper's half-width).  ``paper``: {family:
+    published Bracket}.  A variant bracketed on one side only is a triangle at its bound
+    ('>': still grows there, '<': fragments there)."""
+    import matplotlib.pyplot as plt
+    fams = list(dict.fromkeys(r["family"] for r in rows))
+    fig, axes = plt.subplots(1, max(len(fams), 1), figsize=(3.6 * max(len(fams), 1), 3.2),
+                             squeeze=False)
+    for ax, fam in zip(axes[0], fams):
+        mine = [r for r in rows if r["family"] == fam]
+        frozen = next((r for r in mine if r["variant"].startswith("frozen")), None)
+        pb = paper.get(fam)
+        if frozen and frozen["v_th"] is not None and pb is not None and pb.v_th is not None:
+            gap = pb.v_th - frozen["v_th"]
+            ax.axvspan(gap - (pb.err or 0), gap + (pb.err or 0), color="C2", alpha=0.25,
+                       label="to the paper's v_th")
+        ax.axvline(0.0, color="k", lw=0.8)
+        var = [r for r in mine if r is not frozen]
+        xs = [0.0] + ([gap - (pb.err or 0), gap + (pb.err or 0)] if frozen and pb is not None
+                      and frozen["v_th"] is not None and pb.v_th is not None else [])
+        for k, r in enumerate(var):
+            if r["dv_th"] is not None:
+                e = (r["err"] or 0) + (frozen["err"] or 0)
+                ax.barh(k, r["dv_th"], xerr=e, color="C0", capsize=3)
+                xs += [r["dv_th"] - e, r["dv_th"] + e]
+            elif frozen and frozen["v_th"] is not None:
+                # one-sided: grows at v_grow at least (threshold above), or fragments at v_frag
+                one = [(r.get("v_grow"), ">"), (r.get("v_frag"), "<")]
+                for v, mk in one:
+                    if v is not None and (mk == ">" or r.get("v_grow") is None):
+                        ax.plot([v - frozen["v_th"]], [k], mk, color="C0", ms=9)
+                        xs.append(v - frozen["v_th"])
+                        break
+        ax.set_xlim(min(xs) - 0.8, max(xs) + 0.8)
+        ax.set_yticks(range(len(var)), [r["variant"] for r in var])
+        ax.set_ylim(-0.7, max(len(var), 1) - 0.3)
+        ax.set_title(fam, fontsize=10)
+        ax.set_xlabel("Δv_th against the frozen setting [m/s]")
+    axes[0][0].legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig

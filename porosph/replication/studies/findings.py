@@ -128,12 +128,33 @@ def drop_at_finest(version: int = 3) -> dict | None:
                 phi_max=round(float(r["phi_max"]), 3))
 
 
+def dissipation_shifts() -> list[dict]:
+    """Per family of the dissipation study: v5's threshold at its tier, the shift that
+    would reach the paper's, and each variant bisected on both sides with its shift."""
+    from .. import dissipation as ds
+    rows = ds.table()
+    pub = published_brackets()
+    out = []
+    for fam, config in ds.FAMILIES.items():
+        frozen = next((r for r in rows if r["family"] == fam and r["variant"].startswith(
+            "frozen")), None)
+        if frozen is None or frozen["v_th"] is None:
+            continue
+        out.append(dict(family=fam, tier=ds.TIER, frozen=frozen["ours"],
+                        to_paper=round(pub[config].v_th - frozen["v_th"], 2),
+                        variants=[dict(variant=r["variant"], ours=r["ours"],
+                                       dv_th=round(r["dv_th"], 2)) for r in rows
+                                  if r["family"] == fam and r is not frozen
+                                  and r["dv_th"] is not None]))
+    return out
+
+
 def fidelity(versions=(3, 5)) -> dict:
     """Everything the fidelity chapter's box states."""
     paper = published_brackets()[REFERENCE]
     return dict(paper=paper.describe(), reference=reference_by_version(versions),
                 centred_shift=centred_shift_finest(), av_share=av_share_range(energy_split()),
-                drop=drop_at_finest())
+                drop=drop_at_finest(), dissipation=dissipation_shifts())
 
 
 def baseline_steps(version: int) -> dict | None:
