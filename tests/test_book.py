@@ -246,3 +246,14 @@ def test_every_figure_has_a_caption():
             captions = sum(o.get("data", {}).get("text/markdown", "").startswith("**Figure ")
                            for o in outs)
             assert figures <= captions, f"{name}, cell {i}: {figures} figures, {captions} captions"
+
+
+def test_consecutive_prints_are_one_output_whatever_the_message_split():
+    from porosph.report.book import coalesce_streams
+    outs = [dict(output_type="stream", name="stdout", text="a\n"),
+            dict(output_type="stream", name="stdout", text=["b\n", "c\n"]),
+            dict(output_type="display_data", data={}),
+            dict(output_type="stream", name="stdout", text="d\n"),
+            dict(output_type="stream", name="stderr", text="e\n")]
+    got = coalesce_streams(outs)
+    assert [o.get("text") for o in got] == ["a\nb\nc\n", None, "d\n", "e\n"]

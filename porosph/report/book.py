@@ -205,10 +205,24 @@ def stamps(nb, kind: str) -> list[dict]:
 RUN_CLOCKS = ("start_time", "end_time", "duration")
 
 
+def coalesce_streams(outputs: list) -> list:
+    """Outputs with each run of consecutive same-stream outputs joined into one."""
+    out = []
+    for o in outputs:
+        prev = out[-1] if out else None
+        if (o.get("output_type") == "stream" and prev is not None
+                and prev.get("output_type") == "stream" and prev.get("name") == o.get("name")):
+            prev["text"] = "".join(prev["text"]) + "".join(o["text"])
+        else:
+            out.append(o)
+    return out
+
+
 def tidy(path: Path) -> None:
     """Book pages show results first: code inputs collapsed (hide-input), the parameters
-    cells (papermill's included) left out of the HTML.  Execution clocks are dropped, so a
-    chapter re-executed on unchanged records is rewritten byte for byte."""
+    cells (papermill's included) left out of the HTML.  Execution clocks are dropped and
+    consecutive stream outputs merged (how prints are split into messages depends on
+    timing), so a chapter re-executed on unchanged records is rewritten byte for byte."""
     import nbformat
     nb = nbformat.read(path, as_version=4)
     for meta in [nb.metadata.get("papermill", {})] + [c.metadata.get("papermill", {})
@@ -223,7 +237,8 @@ def tidy(path: Path) -> None:
         c.metadata.pop("execution", None)
         if c.cell_type != "code":
             continue
-        for o in c.get("outputs", []):  # an object's address: new on every execution
+        c.outputs = coalesce_streams(c.get("outputs", []))
+        for o in c.outputs:  # an object's address: new on every execution
             plain = o.get("data", {}).get("text/plain")
             if isinstance(plain, str) and re.fullmatch(r"<.* at 0x[0-9a-f]+>", plain):
                 o["data"]["text/plain"] = re.sub(r" at 0x[0-9a-f]+>$", ">", plain)
