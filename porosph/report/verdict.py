@@ -22,16 +22,20 @@ import numpy as np
 
 from .. import replication as rp
 
-#: 3-D tiers from the finest (the paper's spacing) to the coarsest
-BEST_FIRST = ("x1", "x1.5", "x2", "x3", "x4")
+#: 3-D tiers from the finest (the paper's spacing) to the coarsest; at each spacing the
+#: full solver on the paper's lattice first, then quarter symmetry on the axis-centred one
+BEST_FIRST = ("x1", "q1", "x1.5", "q1.5", "x2", "q2", "x3", "q3", "x4")
 REPRODUCED, PARTLY, NOT, MISSING = "reproduced", "partly", "not reproduced", "no data"
 #: the records bound some thresholds from one side only: the trend cannot be judged
 UNDETERMINED = "undetermined (one-sided)"
 
 
 def _brackets(configs, tier, version):
+    """Our brackets at a tier: the paper's corner lattice, or the axis-centred lattice of a
+    quarter tier (the only one it runs)."""
     recs = rp.load_records(tier, physics_version=version)
-    return [rp.lattice_bracket(recs, c) for c in configs]
+    anchor = "centred" if rp.tier_geometry(tier) == "quarter" else "corner"
+    return [rp.lattice_bracket(recs, c, anchor=anchor) for c in configs]
 
 
 def best_common_tier(configs, version=None, tiers=BEST_FIRST):
@@ -45,7 +49,8 @@ def best_common_tier(configs, version=None, tiers=BEST_FIRST):
 
 
 def _spacing(tier):
-    return f"{tier} ({rp.TIERS[tier] * rp.PAPER_SPACING_MM:.1f} mm)"
+    quarter = ", quarter symmetry" if rp.tier_geometry(tier) == "quarter" else ""
+    return f"{tier} ({rp.TIERS[tier] * rp.PAPER_SPACING_MM:.1f} mm{quarter})"
 
 
 def threshold_verdict(ours: rp.Bracket, paper: rp.Bracket) -> str:
