@@ -32,7 +32,10 @@ class NumericalSettings:
     'longitudinal' sqrt((K_sig + 4 mu/3)/rho) as in the time step or 'bulk' sqrt(K/rho'_0)
     (the group code's for the Sirono EOS); av_length: the length l in the viscosity's
     mu_ij = l v.r/(r^2 + 0.01 l^2) in units of h (1: Monaghan's, the frozen setting; 2: the
-    kernel support, the group code's convention for the cubic spline)."""
+    kernel support, the group code's convention for the cubic spline); balsara: scale the
+    artificial viscosity of each pair by the mean of Balsara's (1995) factors
+    |div v|/(|div v| + |curl v| + 1e-4 c/h), which suppress it in shear (a study option;
+    needs gradient_correction, whose pass computes the factors)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -45,6 +48,7 @@ class NumericalSettings:
     gradient_correction: bool = False
     av_sound: str = "longitudinal"
     av_length: float = 1.0
+    balsara: bool = False
 
     def __post_init__(self):
         if self.kernel not in KERNEL_NAMES:
@@ -52,6 +56,11 @@ class NumericalSettings:
         if not isinstance(self.gradient_correction, bool):
             raise ValueError(f"gradient_correction={self.gradient_correction!r} must be "
                              "True or False")
+        if not isinstance(self.balsara, bool):
+            raise ValueError(f"balsara={self.balsara!r} must be True or False")
+        if self.balsara and not self.gradient_correction:
+            raise ValueError("balsara=True needs gradient_correction=True (the correction "
+                             "pass computes the Balsara factors)")
         if self.av_sound not in AV_SOUND:
             raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
         for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),

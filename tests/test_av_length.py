@@ -5,13 +5,14 @@ import pytest
 
 from porosph.sph import diagnostics as dg
 from porosph.sph.equations import pair_terms
-from porosph.sph.columns import INVRHO, PACK_WIDTH, SOUND
+from porosph.sph.columns import BAL, INVRHO, PACK_WIDTH, SOUND
 from porosph.sph.integrator import Integrator, NumericalSettings
 from collision_state import advanced_collision
 
 
 def _pair(l_over_h, wz=-3.0, dz=0.012, h=0.012, alpha=1.0, beta=2.0):
     D = np.zeros((2, PACK_WIDTH))
+    D[:, BAL] = 1.0  # no Balsara switch
     D[:, SOUND] = (40.0, 60.0)
     D[:, INVRHO] = (1 / 900.0, 1 / 1100.0)
     D[0, 5] = wz  # particle 0 moves towards 1 (which sits at -dz)

@@ -51,10 +51,10 @@ def _rates_kernel(D, s, mu, csig, C, corrected, offsets, nbrs, h, kind, alpha, b
                             beta, lav, acc, drho, ds, du_stress, du_av, vsig, i)
 
 
-def _correction_kernel(D, offsets, nbrs, h, kind, C):
+def _correction_kernel(D, offsets, nbrs, h, kind, C, balsara):
     i = cuda.grid(1)
     if i < D.shape[0]:
-        correction.correction_row(D, offsets, nbrs, h, kind, C, i)
+        correction.correction_row(D, offsets, nbrs, h, kind, C, i, balsara)
 
 
 @functools.lru_cache(maxsize=None)
@@ -101,7 +101,7 @@ class GpuIntegrator(Integrator):
         corrected = st.gradient_correction
         if corrected:
             self._correction_kernel[blocks, THREADS_PER_BLOCK](
-                d_D, self._d_offsets, self._d_nbrs, self.h, self.kind, d_C)
+                d_D, self._d_offsets, self._d_nbrs, self.h, self.kind, d_C, st.balsara)
         out = [cuda.device_array_like(a) for a in (self.acc, self.drho, self.ds, self.dus,
                                                    self.dua, self.vsig)]
         self._rates_kernel[blocks, THREADS_PER_BLOCK](

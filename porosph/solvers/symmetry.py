@@ -237,12 +237,14 @@ class MirrorIntegrator(GhostIntegrator):
         # half list the ghost rows' own sums are incomplete and are overwritten so too
         if corrected and half:
             correction.correction_half(self._Dc, offs, nbrs, self._bounds, self._reach,
-                                      self.h, self.kind, self._buf, self._Cc)
+                                      self.h, self.kind, self._buf, self._Cc, st.balsara)
         elif corrected:
             correction.correction_full(self._Dc, offs, nbrs, self.h, self.kind, real,
-                                      self._Cc)
+                                      self._Cc, st.balsara)
         if corrected:
             mirror_tensor_rows(self._Cc, self._real_row, self._src, self._image, S_SIGN)
+        if st.balsara:  # a scalar: each image takes its particle's factor
+            self._Dc[:, equations.BAL] = self._Dc[self._real_row[self._src], equations.BAL]
         o = self._out
         if half:  # ghost rows accumulate too (their pairs with particles); they are dropped
             equations.rates_half(self._Dc, self._sc, self._muc, self._csc, self._Cc,

@@ -34,8 +34,8 @@ import numpy as np
 
 from .columns import *  # noqa: F401,F403  (the packed-row and accumulator columns)
 from .columns import (B_AX, B_AY, B_AZ, B_DRHO, B_DUA, B_DUS, B_L00, B_L01, B_L02, B_L10,
-                      B_L11, B_L12, B_L20, B_L21, B_L22, B_MUMAX, BUF_WIDTH, INVRHO, MASS,
-                      PACK_WIDTH, SOUND, TAU0, V0, X0)
+                      B_L11, B_L12, B_L20, B_L21, B_L22, B_MUMAX, BAL, BUF_WIDTH, INVRHO,
+                      MASS, PACK_WIDTH, SOUND, TAU0, V0, X0)
 from .correction import corrected_pair
 from .kernels import grad_factor, grad_factor_q
 from ..material import deviatoric_rate_components
@@ -60,6 +60,7 @@ def pack_row(D, i, x, v, m, rho, p, s, c):
     D[i, TAU0 + 3] = s[i, 3] * f
     D[i, TAU0 + 4] = s[i, 4] * f
     D[i, TAU0 + 5] = s[i, 5] * f
+    D[i, BAL] = 1.0  # the correction pass sets it where NumericalSettings.balsara
 
 
 @nb.njit(cache=True, inline="always", fastmath=True)
@@ -71,7 +72,7 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     mu_ij = l min(w.r, 0)/(r^2 + eps2), l = ``hav`` the viscosity's length and eps2 =
     0.01 l^2 (l = h: Monaghan's; l = 2h, the kernel support: the group code's); 1/rhobar is
     the pair mean of 1/rho (equal to 2nd order in the density contrast, one division less
-    per pair)."""
+    per pair); times the pair mean of the Balsara factors (1 unless switched on)."""
     # one sqrt and one division give r/h and h/r; coincident particles (r = 0) have a zero
     # separation vector, so any finite F gives a zero gradient
     rinv = 1.0 / math.sqrt(max(r2, tiny2))
@@ -93,7 +94,7 @@ def pair_terms(D, i, j, dx, dy, dz, r2, h, hinv, inv_h5, tiny2, eps2, kind, alph
     fz = sxz * gx + syz * gy + szz * gz
     muij = hav * min(wx * dx + wy * dy + wz * dz, 0.0) / (r2 + eps2)
     pi_ij = (-0.5 * alpha * (D[i, SOUND] + D[j, SOUND]) * muij + beta * muij * muij) * 0.5 * (
-        D[i, INVRHO] + D[j, INVRHO])
+        D[i, INVRHO] + D[j, INVRHO]) * (0.5 * (D[i, BAL] + D[j, BAL]))
     return gx, gy, gz, wx, wy, wz, fx, fy, fz, pi_ij, -muij
 
 

@@ -265,7 +265,8 @@ class Integrator:
         if self.pairs == "full":
             if corrected:
                 correction.correction_full(self._D, self.nlist.offsets, self.nlist.indices,
-                                          self.h, self.kind, self._all_rows, self._C)
+                                          self.h, self.kind, self._all_rows, self._C,
+                                          st.balsara)
             equations.rates(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                             self.nlist.offsets, self.nlist.indices, self.h, self.kind,
                             st.alpha, st.beta, st.av_length, self.acc, self.drho, self.ds,
@@ -285,7 +286,7 @@ class Integrator:
         if corrected:
             correction.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
                                       self._bounds, self._reach, self.h, self.kind,
-                                      self._buf, self._C)
+                                      self._buf, self._C, st.balsara)
         equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
                              self.nlist.offsets, self.nlist.indices, self._bounds,
                              self._reach, self.h,
