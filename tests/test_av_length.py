@@ -6,7 +6,7 @@ import pytest
 from porosph.sph import diagnostics as dg
 from porosph.sph.equations import pair_terms
 from porosph.sph.columns import BAL, INVRHO, PACK_WIDTH, SOUND
-from porosph.sph.integrator import Integrator, NumericalSettings
+from porosph.sph.integrator import NumericalSettings
 from collision_state import advanced_collision
 
 

@@ -2,16 +2,14 @@
 |div v|/(|div v| + |curl v| + 1e-4 c/h), computed in the kernel-gradient correction pass."""
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
 
 from porosph.physics import frozen_material, frozen_settings
-from porosph.scenes import block, collision
-from porosph.solvers.symmetry import MirrorIntegrator
+from porosph.scenes import block
 from porosph.sph import diagnostics as dg
 from porosph.sph.columns import BAL
 from porosph.sph.correction import balsara_factor
 from porosph.sph.integrator import Integrator, NumericalSettings
-from collision_state import advanced_collision
+from collision_state import advanced_collision, quarter_and_full
 
 ON = frozen_settings(5, balsara=True)
 MAT = frozen_material(5)
@@ -63,16 +61,7 @@ def test_collision_conserves_momentum_and_closes_the_energy_budget():
 
 def test_the_quarter_solver_follows_the_full_one_with_the_switch():
     args = (0.04, 0.02, 0.35, 10.0, 0.006)
-    f = collision(*args, anchor="centred")
-    q = collision(*args, anchor="centred", geometry="quarter")
-    x0f, x0q = f.particles.x.copy(), q.particles.x.copy()
-    itf = Integrator(f.particles, f.spacing, ON, material=MAT)
-    itq = MirrorIntegrator(q.particles, q.spacing, ON, material=MAT)
-    while itf.t < 0.004:
-        dt = itf.timestep()
-        itf.step(dt)
-        itq.step(dt)
-    F, Q = itf.P.in_original_order(), itq.P.in_original_order()
-    _, j = cKDTree(x0f).query(x0q)
+    _, itq, F, Q, j = quarter_and_full(args, ON, MAT, t_end=0.004)
+    assert (itq._Dc[:, BAL] < 0.5).any()  # the switch acted
     assert np.abs(F.x[j] - Q.x).max() < 1e-12
     assert np.abs(F.v[j] - Q.v).max() < 1e-10 * args[3]

@@ -192,7 +192,6 @@ def test_findings_boxes_match_the_committed_records():
     """The fidelity and performance boxes' numbers equal what the records give now."""
     import json
 
-    from porosph import report  # noqa: F401
     from porosph.report import book
     from porosph.replication import timestep as ts
     from porosph.replication.studies import findings

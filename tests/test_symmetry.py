@@ -4,10 +4,10 @@ import pytest
 from scipy.spatial import cKDTree
 
 from porosph.sph import diagnostics as dg
-from porosph.sph.integrator import Integrator
 from porosph.scenes import collision
 from porosph.run.simulation import run_collision
 from porosph.solvers.symmetry import MirrorIntegrator, full_from_quarter, has_quarter_symmetry
+from collision_state import quarter_and_full
 
 ARGS = (0.05, 0.03, 0.35, 10.0, 0.008)
 
@@ -28,19 +28,9 @@ def test_only_the_centred_lattice_has_the_two_mirror_planes():
 def test_quarter_run_equals_full_run_to_round_off():
     """Same time steps, through contact and compaction: every quarter particle follows its
     counterpart of the full run to round-off."""
-    f = collision(*ARGS, anchor="centred")
-    q = collision(*ARGS, anchor="centred", geometry="quarter")
-    x0f, x0q = f.particles.x.copy(), q.particles.x.copy()
-    itf = Integrator(f.particles, f.spacing)
-    itq = MirrorIntegrator(q.particles, q.spacing)
-    while itf.t < 0.006:
-        dt = itf.timestep()
-        itf.step(dt)
-        itq.step(dt)
-    F, Q = itf.P.in_original_order(), itq.P.in_original_order()
-    _, j = cKDTree(x0f).query(x0q)
+    itf, itq, F, Q, j = quarter_and_full(ARGS)
     assert np.abs(F.x[j] - Q.x).max() < 1e-12
-    assert np.abs(F.v[j] - Q.v).max() < 1e-10 * f.v
+    assert np.abs(F.v[j] - Q.v).max() < 1e-10 * ARGS[3]
     assert np.abs(F.s[j] - Q.s).max() < 1e-9 * np.abs(F.s).max()
     assert (itq.regime == 1).any()  # compaction happened
     ef = dg.energy_budget(F)

@@ -172,17 +172,9 @@ def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
     """Every (family, variant) job of ``jobs`` on a process pool of ``workers`` (one numba
     thread each); finished runs are reused, so a killed study resumes.  All jobs are
     checked before the first run."""
-    import multiprocessing as mp
-    from tqdm import tqdm
+    from .jobs import run_pool
     for fam, variant in jobs:
         check_variant(variant)
         if fam != "drop":
             check_family(fam)
-    out = []
-    with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool, \
-            tqdm(total=len(jobs), desc="dissipation study", unit="job",
-                 disable=not progress) as bar:
-        for job, res in pool.imap_unordered(_job, list(jobs)):
-            out.append((job, res))
-            bar.update()
-    return out
+    return run_pool(_job, jobs, workers, "dissipation study", "job", progress)

@@ -88,7 +88,6 @@ def versions_at(rule: str, cfl: float) -> list[int]:
 def study_point(version: int):
     """The (rule, cfl) of the study at which a frozen version's setting is the base
     version's with only the rule and the Courant factor changed, or None."""
-    from ..physics import frozen_material
     cfl = frozen_settings(version).cfl
     for rule in RULES:
         if version in versions_at(rule, cfl):
@@ -179,21 +178,13 @@ def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
     """Every (family, rule, cfl) bisection of ``jobs`` on a process pool of ``workers``
     (one numba thread each); finished runs are reused, so a killed study resumes.
     Returns (job, bisection result) pairs in the order they finish."""
-    import multiprocessing as mp
-    from tqdm import tqdm
+    from .jobs import run_pool
     for family, rule, cfl in jobs:  # all refused before the first run
         if family not in FAMILIES:
             raise ValueError(f"family={family!r} is unknown; valid: {sorted(FAMILIES)}")
         check_rule(rule)
         frozen_settings(BASE_VERSION, cfl=cfl)
-    out = []
-    with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool, \
-            tqdm(total=len(jobs), desc="time-step study", unit="bisection",
-                 disable=not progress) as bar:
-        for job, res in pool.imap_unordered(_study_job, list(jobs)):
-            out.append((job, res))
-            bar.update()
-    return out
+    return run_pool(_study_job, jobs, workers, "time-step study", "bisection", progress)
 
 
 RULE_LABELS = {"paper": "the paper's rule", "radial": "the radial return"}

@@ -207,6 +207,7 @@ def correction_half(D, offsets, nbrs, bounds, reach, h, kind, buf, C, balsara):
                         b[j, 6 + q] += wj * g[q]
     for i in nb.prange(n):
         m0 = m1 = m2 = m3 = m4 = m5 = 0.0  # scalars: no heap allocation per row
+        l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
         for t in range(nchunk):
             if i < bounds[t] or i >= reach[t]:
                 continue
@@ -216,12 +217,7 @@ def correction_half(D, offsets, nbrs, bounds, reach, h, kind, buf, C, balsara):
             m3 += buf[t, i, 3]
             m4 += buf[t, i, 4]
             m5 += buf[t, i, 5]
-        store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
-        if balsara:
-            l00 = l01 = l02 = l10 = l11 = l12 = l20 = l21 = l22 = 0.0
-            for t in range(nchunk):
-                if i < bounds[t] or i >= reach[t]:
-                    continue
+            if balsara:
                 l00 += buf[t, i, 6]
                 l01 += buf[t, i, 7]
                 l02 += buf[t, i, 8]
@@ -231,5 +227,7 @@ def correction_half(D, offsets, nbrs, bounds, reach, h, kind, buf, C, balsara):
                 l20 += buf[t, i, 12]
                 l21 += buf[t, i, 13]
                 l22 += buf[t, i, 14]
+        store_correction(C, i, D[i, INVRHO], m0, m1, m2, m3, m4, m5)
+        if balsara:
             D[i, BAL] = balsara_factor(l00, l01, l02, l10, l11, l12, l20, l21, l22,
                                        D[i, SOUND], hinv)
