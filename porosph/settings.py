@@ -12,6 +12,10 @@ KERNEL_NAMES = ("cubic", "wendland")
 
 AV_SOUND = ("longitudinal", "bulk")
 
+#: the time integrators a setting may name: kick-drift-kick leapfrog (one force evaluation
+#: per step) or Heun's second-order Runge-Kutta (two)
+INTEGRATORS = ("kdk", "heun")
+
 
 @dataclass(frozen=True)
 class NumericalSettings:
@@ -35,7 +39,9 @@ class NumericalSettings:
     kernel support, the group code's convention for the cubic spline); balsara: scale the
     artificial viscosity of each pair by the mean of Balsara's (1995) factors
     |div v|/(|div v| + |curl v| + 1e-4 c/h), which suppress it in shear (a study option;
-    needs gradient_correction, whose pass computes the factors)."""
+    needs gradient_correction, whose pass computes the factors); integrator: 'kdk' (the
+    frozen leapfrog) or 'heun' (second-order Runge-Kutta, two evaluations per step, as the
+    group code's RK2 without its error control; a study option, full 3-D solver only)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -49,6 +55,7 @@ class NumericalSettings:
     av_sound: str = "longitudinal"
     av_length: float = 1.0
     balsara: bool = False
+    integrator: str = "kdk"
 
     def __post_init__(self):
         if self.kernel not in KERNEL_NAMES:
@@ -61,6 +68,9 @@ class NumericalSettings:
         if self.balsara and not self.gradient_correction:
             raise ValueError("balsara=True needs gradient_correction=True (the correction "
                              "pass computes the Balsara factors)")
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator={self.integrator!r} is unknown; valid: "
+                             f"{list(INTEGRATORS)}")
         if self.av_sound not in AV_SOUND:
             raise ValueError(f"av_sound={self.av_sound!r} is unknown; valid: {list(AV_SOUND)}")
         for name, lo, hi in (("h_factor", 0.8, 3.0), ("alpha", 0.0, 10.0),

@@ -8,7 +8,9 @@ bracket each threshold and the cost per step.  The variants (NumericalSettings f
 - ``av_support``: the viscosity on the kernel support, mu = 2h v.r/(r^2 + 0.04 h^2), the
   group code's length convention (``av_length=2``);
 - ``h1.0``, ``h1.5``: the smoothing length 1.0 and 1.5 lattice spacings instead of 1.2;
-- ``balsara``: the viscosity suppressed in shear by Balsara's (1995) switch.
+- ``balsara``: the viscosity suppressed in shear by Balsara's (1995) switch;
+- ``heun``: Heun's second-order Runge-Kutta instead of the leapfrog (two evaluations per
+  step, as the group code's RK2 without its error control).
 
 Records: ``data/study/dissipation/<variant>/x3/p5/``; the frozen setting's own thresholds
 are the tier records of v5 (and, for the reference case, the time-step study's, which ran
@@ -32,7 +34,8 @@ DROP_SCENES = (Scenario(0.40, 0.10, 0.06, 2.0), Scenario(0.45, 0.10, 0.06, 2.5),
 
 #: NumericalSettings overrides of each variant
 VARIANTS = {"av_support": {"av_length": 2.0}, "h1.0": {"h_factor": 1.0},
-            "h1.5": {"h_factor": 1.5}, "balsara": {"balsara": True}}
+            "h1.5": {"h_factor": 1.5}, "balsara": {"balsara": True},
+            "heun": {"integrator": "heun"}}
 
 
 def check_variant(variant: str) -> str:

@@ -182,6 +182,10 @@ class Integrator:
         self.P = particles
         self.settings, self.material, self.physics_version = physics.resolve(
             settings, material, physics_version, self.geometry)
+        if self.settings.integrator == "heun" and (
+                self.geometry != "3d" or type(self)._maybe_rebuild is not Integrator._maybe_rebuild):
+            raise ValueError(f"integrator='heun' runs in the full 3-D solver only, not in "
+                             f"{type(self).__name__} (its predictor is not mirrored)")
         self.h = self.settings.h_factor * float(spacing)
         self.kind = kernel_id(self.settings.kernel)
         self.rho_s = float(rho_s)
@@ -251,7 +255,7 @@ class Integrator:
         """Re-sort the particles and every per-particle rate by ``order`` (a rebuild's
         permutation); the limiting particle of dt_limit keeps its identity."""
         self.P.permute(order)
-        for name in self._RATES:
+        for name in self._RATES + self._carried:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
         kind, k = self.dt_limit
         if k >= 0:
@@ -331,6 +335,10 @@ class Integrator:
 
     # -- checkpoints ----------------------------------------------------------------
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
+    #: arrays a step holds across a rebuild besides the rates (Heun's start of step)
+    _carried: tuple = ()
+    _HEUN = ("_h_x", "_h_v", "_h_rho", "_h_s", "_h_us", "_h_ua",
+             "_h_acc", "_h_drho", "_h_ds", "_h_dus", "_h_dua")
     #: the state below is all a step reads; solvers with more (ghost lists) set False
     checkpointable = True
 
@@ -403,9 +411,11 @@ class Integrator:
         return dt
 
     def step(self, dt: float | None = None) -> float:
-        """One KDK step; returns the dt used."""
-        P = self.P
+        """One step of the setting's integrator (KDK leapfrog, or Heun); returns the dt."""
         dt = self.timestep() if dt is None else float(dt)
+        if self.settings.integrator == "heun":
+            return self._step_heun(dt)
+        P = self.P
         half = 0.5 * dt
         _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
               P.u_av, self.dua, half)
@@ -422,3 +432,51 @@ class Integrator:
         self.steps += 1
         self.dt = dt
         return dt
+
+    def _step_heun(self, dt: float) -> float:
+        """Heun's RK2: rates f0 at the committed state y0, an Euler predictor
+        y* = y0 + dt f0 (positions with v0), rates f* there, and y1 = y0 + dt (f0 + f*)/2;
+        then plasticity is committed as after a leapfrog step.  Two evaluations per step."""
+        P = self.P
+        self._evaluate(P.v, P.rho, P.s)
+        for name, a in zip(self._HEUN, (P.x, P.v, P.rho, P.s, P.u_stress, P.u_av, self.acc,
+                                        self.drho, self.ds, self.dus, self.dua)):
+            setattr(self, name, a.copy())
+        self._carried = self._HEUN  # permuted with the particles if the list is rebuilt
+        try:
+            _drift(P.x, P.v, dt)
+            _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+                  P.u_av, self.dua, dt)
+            self._maybe_rebuild()
+            P = self.P
+            self._evaluate(P.v, P.rho, P.s)
+            _heun_combine(self._h_x, self._h_v, self._h_rho, self._h_s, self._h_us,
+                          self._h_ua, self._h_acc, self._h_drho, self._h_ds, self._h_dus,
+                          self._h_dua, P.v, self.acc, self.drho, self.ds, self.dus,
+                          self.dua, dt, P.x, P.v, P.rho, P.s, P.u_stress, P.u_av)
+        finally:
+            self._carried = ()
+            for name in self._HEUN:
+                setattr(self, name, None)
+        self._maybe_rebuild()
+        self._commit_state()
+        self.t += dt
+        self.steps += 1
+        self.dt = dt
+        return dt
+
+
+@nb.njit(parallel=True, cache=True)
+def _heun_combine(x0, v0, rho0, s0, us0, ua0, a0, drho0, ds0, dus0, dua0,
+                  v1, a1, drho1, ds1, dus1, dua1, dt, x, v, rho, s, us, ua):
+    """y = y0 + dt/2 (f0 + f*): positions with the mean of v0 and the predicted v."""
+    half = 0.5 * dt
+    for i in nb.prange(x.shape[0]):
+        for q in range(3):
+            x[i, q] = x0[i, q] + half * (v0[i, q] + v1[i, q])
+            v[i, q] = v0[i, q] + half * (a0[i, q] + a1[i, q])
+        rho[i] = rho0[i] + half * (drho0[i] + drho1[i])
+        for q in range(6):
+            s[i, q] = s0[i, q] + half * (ds0[i, q] + ds1[i, q])
+        us[i] = us0[i] + half * (dus0[i] + dus1[i])
+        ua[i] = ua0[i] + half * (dua0[i] + dua1[i])
