@@ -294,6 +294,17 @@ def _add_pipeline(sub):
                         "a bisection killed mid-run continues that run when started again")
     _add_version(b)
     b.set_defaults(func=cmd_bisect)
+    st = sub.add_parser("study", help="run a study's missing bisections (resumable): the "
+                                      "time step, the dissipation variants, the 2.6 mm claims")
+    st.add_argument("name", choices=STUDIES, help="timestep | dissipation | paper-spacing")
+    st.add_argument("--workers", type=int, default=2,
+                    help="parallel runs, one core each (timestep, dissipation; default 2)")
+    st.add_argument("--threads", type=int, default=2,
+                    help="numba threads of the one run at a time (paper-spacing; default 2)")
+    st.add_argument("--keep-unfinished", action="store_true",
+                    help="paper-spacing: instead of running, write the checkpoints of runs "
+                         "still undecided as committable 'unfinished' records")
+    st.set_defaults(func=cmd_study)
 
 
 def cmd_baseline(args) -> int:
@@ -429,6 +440,36 @@ def cmd_bisect(args) -> int:
                               root=args.root, bracket=start, checkpoint=args.checkpoint,
                               physics_version=args.physics_version)
     print(io.dumps(res))
+    return 0
+
+
+#: the studies ``porosph study`` runs
+STUDIES = ("timestep", "dissipation", "paper-spacing")
+
+
+def cmd_study(args) -> int:
+    from . import checks
+    checks.whole("workers", args.workers, 1)
+    checks.whole("threads", args.threads, 1)
+    if args.name == "paper-spacing":
+        from .replication import paper_spacing as ps
+        if args.keep_unfinished:
+            kept = ps.keep_unfinished_runs()
+            print(f"porosph study: kept {len(kept)} unfinished run(s): "
+                  + ", ".join(r["name"] for r in kept))
+            return 0
+        out = ps.run_campaign(threads=args.threads)
+        for claim, config, res in out:
+            print(f"{claim} {config}: v_th {res['v_th']} +- {res['err']}")
+        return 0
+    if args.keep_unfinished:
+        raise ValueError("--keep-unfinished applies to the paper-spacing study only")
+    if args.name == "timestep":
+        from .replication import timestep as mod
+    else:
+        from .replication import dissipation as mod
+    for job, res in mod.run_study(workers=args.workers):
+        print(f"{job}: {res}")
     return 0
 
 

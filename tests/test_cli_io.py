@@ -90,3 +90,17 @@ def test_interrupted_run_exits_with_the_signal_code(monkeypatch, capsys):
     assert main(["run", "--quiet", "--spacing-mm", "12"]) == 130
     err = capsys.readouterr().err.strip()
     assert "interrupted" in err and "\n" not in err
+
+
+def test_study_command_refuses_bad_options_before_any_run(monkeypatch, capsys):
+    from porosph import cli
+    from porosph.replication import dissipation, paper_spacing
+    monkeypatch.setattr(dissipation, "run_study", lambda **k: pytest.fail("ran"))
+    assert cli.main(["study", "dissipation", "--workers", "0"]) == 2
+    assert "workers" in capsys.readouterr().err
+    assert cli.main(["study", "dissipation", "--keep-unfinished"]) == 2
+    assert "paper-spacing study only" in capsys.readouterr().err
+    monkeypatch.setattr(paper_spacing, "keep_unfinished_runs",
+                        lambda: [dict(name="10cm-6cm-35%-12.25m/s")])
+    assert cli.main(["study", "paper-spacing", "--keep-unfinished"]) == 0
+    assert "kept 1 unfinished run(s): 10cm-6cm-35%-12.25m/s" in capsys.readouterr().out
