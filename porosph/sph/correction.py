@@ -8,7 +8,7 @@ C_i is symmetric and stored as (xx yy zz xy xz yz).  The pair loops that use it 
 porosph.sph.equations.
 
 With ``balsara`` the same pass also sums the (uncorrected) SPH velocity gradient
-L_i = (1/rho_i) sum_j m_j (v_j - v_i) (x) grad_i W_ij and stores Balsara's (1995) factor
+L_i = sum_j (m_j/rho_j) (v_j - v_i) (x) grad_i W_ij and stores Balsara's (1995) factor
 |div v| / (|div v| + |curl v| + 1e-4 c_i/h) in column BAL of D, which scales the artificial
 viscosity of each pair by the pair mean (NumericalSettings.balsara): nearly 1 in
 compression, nearly 0 in shear.
