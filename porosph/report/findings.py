@@ -39,8 +39,19 @@ def fidelity_box(f: dict) -> str:
             a, b = r["crossing_mm"]
             s += f"; it crosses the paper's value between {_mm(a)} and {_mm(b)}"
         out.append(s + ".")
-    out.append("At φ = 35 % resolution moves the threshold more than any physics choice we "
-               "tried, so a verdict judged at 10.4 mm says little about the paper's 2.6 mm.")
+    refs = [r for r in f["reference"] if r["coarsest"] and r["finest_two_sided"]]
+    if refs:
+        a = refs[0]
+        c, fin = a["coarsest"], a["finest_two_sided"]
+        s = (f"From {_mm(c['spacing_mm'])} to {_mm(fin['spacing_mm'])} the v{a['physics_version']} "
+             f"threshold moves by {fin['v_th'] - c['v_th']:+.2f} m/s")
+        for b in refs[1:]:
+            if b["coarsest"]["spacing_mm"] == c["spacing_mm"]:
+                s += (f"; from v{a['physics_version']} to v{b['physics_version']} at "
+                      f"{_mm(c['spacing_mm'])}, by {b['coarsest']['v_th'] - c['v_th']:+.2f}")
+        out.append(s + ": at φ = 35 % the spacing, more than the version, decides where the "
+                   "reference case lands, so a verdict judged at 10.4 mm says little about "
+                   "the paper's 2.6 mm.")
     cs = f["centred_shift"]
     if cs:
         out.append(f"The axis-centred lattice that quarter symmetry needs shifts v_th by "

@@ -41,9 +41,10 @@ def reference_by_version(versions=(3, 5)) -> list[dict]:
         out.append(dict(
             physics_version=v,
             coarsest=dict(spacing_mm=_spacing(seq[0]), ours=seq[0]["ours"],
-                          tier=seq[0]["tier"]) if seq else None,
+                          tier=seq[0]["tier"], v_th=round(seq[0]["v_th"], 2)) if seq else None,
             finest_two_sided=dict(spacing_mm=_spacing(seq[-1]), ours=seq[-1]["ours"],
                                   tier=seq[-1]["tier"], geometry=seq[-1]["geometry"],
+                                  v_th=round(seq[-1]["v_th"], 2),
                                   minus_paper=round(seq[-1]["v_th"] - paper.v_th, 2))
             if seq else None,
             finest=dict(spacing_mm=_spacing(finest), ours=finest["ours"],
