@@ -191,6 +191,19 @@ def test_keep_unfinished_keeps_a_paused_run_without_an_outcome(tmp_path):
         rp.keep_unfinished(rp.Scenario(0.35, 0.10, 0.06, 9.0), "x4", root=tmp_path / "res")
 
 
+def test_keep_unfinished_of_a_quarter_run_gives_the_whole_bodies(tmp_path):
+    """A quarter tier's checkpoint holds a quarter of the particles; the kept record's
+    masses and E_init are the whole bodies', as its history's m1 is."""
+    from porosph import replication as rp
+    sc = rp.tier_scenario(rp.Scenario(0.35, 0.10, 0.06, 12.5), "q4")
+    assert rp.run_scenario(sc, "q4", root=tmp_path / "res", stop_after_steps=10,
+                           checkpoint=True)["status"] == "paused"
+    rec = rp.keep_unfinished(sc, "q4", root=tmp_path / "res", out_root=tmp_path / "unf")
+    scene = rp.scene_of(sc, "q4")
+    assert rec["m_t"] == pytest.approx(scene.m_t) and rec["m_p"] == pytest.approx(scene.m_p)
+    assert rec["E_init"] == pytest.approx(scene.e_init)
+
+
 def test_quarter_checkpoint_resume_is_bit_identical(tmp_path):
     """The quarter solver's list is rebuilt from the checkpoint's anchor: the continued
     run is the uninterrupted one, bit for bit."""

@@ -180,7 +180,10 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
         loop = json.loads(str(z["loop"]))
         t, steps, _, builds = (float(c) for c in z["clock"])
         v, m, body = z["P_v"], z["P_m"], z["P_body"]
-    m_t, m_p = float(m[body == TARGET].sum()), float(m[body == PROJECTILE].sum())
+    # the whole bodies' masses (a quarter tier's checkpoint holds a quarter of them)
+    images = 4 if tier_geometry(tier) == "quarter" else 1
+    m_t = images * float(m[body == TARGET].sum())
+    m_p = images * float(m[body == PROJECTILE].sum())
 
     def axial_velocity(b):
         return float((m[body == b] * v[body == b, 2]).sum() / m[body == b].sum())

@@ -35,6 +35,10 @@ def fidelity_box(f: dict) -> str:
             s += f", {two['minus_paper']:+.2f} m/s from the paper's {_pm(f['paper'])} (at 2.6 mm)"
         if fin["spacing_mm"] < two["spacing_mm"]:
             s += f"; the finest run so far, at {_mm(fin['spacing_mm'])}, gives v_th {_pm(fin['ours'])}"
+        for u in r.get("undecided", []):
+            s += (f"; a run at {u['v']:g} m/s ({_mm(u['spacing_mm'])}) was still "
+                  f"{'one body' if u['m1_over_mt'] > 1 else 'broken'} (m1/m_t "
+                  f"{u['m1_over_mt']:.2f}) when stopped undecided at t = {u['t_stop']:.2f} s")
         if r["crossing_mm"]:
             a, b = r["crossing_mm"]
             s += f"; it crosses the paper's value between {_mm(a)} and {_mm(b)}"

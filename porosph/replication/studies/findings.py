@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..published import published_brackets
-from ..records import lattice_records, load_records
+from ..records import lattice_records, load_records, unfinished_records
 from ..tiers import PAPER_SPACING_MM
 
 REFERENCE = (0.35, 0.10, 0.06)
@@ -38,6 +38,15 @@ def reference_by_version(versions=(3, 5)) -> list[dict]:
             if (a["v_th"] - paper.v_th) * (b["v_th"] - paper.v_th) < 0:
                 crossing = (_spacing(a), _spacing(b))
         finest = mine[-1]
+        undecided = []
+        for t in dict.fromkeys(r["tier"] for r in mine):
+            for sc, rec in unfinished_records(t, v).items():
+                h = rec.get("history", {})
+                if sc.config == REFERENCE and h.get("m1"):
+                    undecided.append(dict(tier=t, spacing_mm=_spacing(
+                        next(r for r in mine if r["tier"] == t)), v=sc.v,
+                        t_stop=round(rec["t_stop"], 3),
+                        m1_over_mt=round(h["m1"][-1] / rec["m_t"], 3)))
         out.append(dict(
             physics_version=v,
             coarsest=dict(spacing_mm=_spacing(seq[0]), ours=seq[0]["ours"],
@@ -49,7 +58,7 @@ def reference_by_version(versions=(3, 5)) -> list[dict]:
             if seq else None,
             finest=dict(spacing_mm=_spacing(finest), ours=finest["ours"],
                         tier=finest["tier"], geometry=finest["geometry"]),
-            crossing_mm=crossing))
+            crossing_mm=crossing, undecided=undecided))
     return out
 
 
