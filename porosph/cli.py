@@ -294,16 +294,12 @@ def _add_pipeline(sub):
                         "a bisection killed mid-run continues that run when started again")
     _add_version(b)
     b.set_defaults(func=cmd_bisect)
-    st = sub.add_parser("study", help="run a study's missing bisections (resumable): the "
-                                      "time step, the dissipation variants, the 2.6 mm claims")
-    st.add_argument("name", choices=STUDIES, help="timestep | dissipation | paper-spacing")
-    st.add_argument("--workers", type=int, default=2,
-                    help="parallel runs, one core each (timestep, dissipation; default 2)")
-    st.add_argument("--threads", type=int, default=2,
-                    help="numba threads of the one run at a time (paper-spacing; default 2)")
-    st.add_argument("--keep-unfinished", action="store_true",
-                    help="paper-spacing: instead of running, write the checkpoints of runs "
-                         "still undecided as committable 'unfinished' records")
+    st = sub.add_parser("study", help="run a study's missing bisections (resumable)")
+    st.add_argument("name", choices=("timestep", "dissipation", "paper-spacing"))
+    st.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
+    st.add_argument("--threads", type=int, default=2, help="paper-spacing: threads (default 2)")
+    st.add_argument("--keep-unfinished", action="store_true", help="paper-spacing: write "
+                    "undecided runs' checkpoints as committable 'unfinished' records")
     st.set_defaults(func=cmd_study)
 
 
@@ -443,33 +439,24 @@ def cmd_bisect(args) -> int:
     return 0
 
 
-#: the studies ``porosph study`` runs
-STUDIES = ("timestep", "dissipation", "paper-spacing")
-
-
 def cmd_study(args) -> int:
     from . import checks
-    checks.whole("workers", args.workers, 1)
-    checks.whole("threads", args.threads, 1)
-    if args.name == "paper-spacing":
-        from .replication import paper_spacing as ps
-        if args.keep_unfinished:
-            kept = ps.keep_unfinished_runs()
-            print(f"porosph study: kept {len(kept)} unfinished run(s): "
-                  + ", ".join(r["name"] for r in kept))
-            return 0
-        out = ps.run_campaign(threads=args.threads)
-        for claim, config, res in out:
-            print(f"{claim} {config}: v_th {res['v_th']} +- {res['err']}")
-        return 0
-    if args.keep_unfinished:
+    for name in ("workers", "threads"):
+        checks.whole(name, getattr(args, name), 1)
+    if args.keep_unfinished and args.name != "paper-spacing":
         raise ValueError("--keep-unfinished applies to the paper-spacing study only")
-    if args.name == "timestep":
-        from .replication import timestep as mod
+    from .replication import dissipation, paper_spacing, timestep
+    if args.keep_unfinished:
+        kept = paper_spacing.keep_unfinished_runs()
+        print(f"porosph study: kept {len(kept)} unfinished run(s): "
+              + ", ".join(r["name"] for r in kept))
+    elif args.name == "paper-spacing":
+        for claim, config, res in paper_spacing.run_campaign(threads=args.threads):
+            print(f"{claim} {config}: v_th {res['v_th']} +- {res['err']}")
     else:
-        from .replication import dissipation as mod
-    for job, res in mod.run_study(workers=args.workers):
-        print(f"{job}: {res}")
+        mod = timestep if args.name == "timestep" else dissipation
+        for job, res in mod.run_study(workers=args.workers):
+            print(f"{job}: {res}")
     return 0
 
 
@@ -489,7 +476,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, TypeError) as e:
+    except (ValueError, TypeError, FileNotFoundError, IsADirectoryError, PermissionError) as e:
         print(f"porosph: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as e:
@@ -506,9 +493,6 @@ def main(argv=None) -> int:
         except (OSError, ValueError):
             pass
         return 0
-    except (FileNotFoundError, IsADirectoryError, PermissionError) as e:
-        print(f"porosph: error: {e}", file=sys.stderr)
-        return 2
 
 
 if __name__ == "__main__":
