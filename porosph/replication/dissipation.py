@@ -19,7 +19,7 @@ the same numerics before v5 was frozen).
 from __future__ import annotations
 
 from .published import Bracket, Scenario, bracket_of
-from .records import lattice_records, load_records, study_root
+from .records import lattice_records, load_records, near_threshold, study_root
 
 BASE_VERSION = 5
 TIER = "x3"
@@ -113,13 +113,6 @@ def energy_split(recs) -> dict | None:
             for k, e in keys.items()}
 
 
-def _bracketing(recs, config):
-    runs = sorted(lattice_records(recs, config).values(), key=lambda r: r["scenario"]["v"])
-    grow = [r for r in runs if r["growth"]]
-    frag = [r for r in runs if not r["growth"]]
-    return [grow[-1] if grow else None, frag[0] if frag else None], runs
-
-
 def table(variants=tuple(VARIANTS)) -> list[dict]:
     """One row per (family, setting) with records: the bracket, its shift against the
     frozen setting's, the energy split of the two bracketing runs, the runs, and the cost
@@ -130,7 +123,7 @@ def table(variants=tuple(VARIANTS)) -> list[dict]:
     for fam, config in FAMILIES.items():
         for variant in (None, *variants):
             recs = records(variant)
-            near, runs = _bracketing(recs, config)
+            runs = list(lattice_records(recs, config).values())
             if not runs:
                 continue
             b = bracket_of([(r["scenario"]["v"], bool(r["growth"])) for r in runs])
@@ -138,7 +131,7 @@ def table(variants=tuple(VARIANTS)) -> list[dict]:
             rows.append(dict(
                 family=fam, variant=variant or "frozen (v5)", ours=b.describe(), v_th=b.v_th,
                 err=b.err, v_grow=b.v_grow, v_frag=b.v_frag, dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None,
-                runs=len(runs), energy=energy_split(near),
+                runs=len(runs), energy=energy_split(near_threshold(recs, config).values()),
                 ms_per_step=float(np.median([1e3 * r["wall_s"] / r["steps"] for r in runs]))))
     return rows
 

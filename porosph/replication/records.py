@@ -176,11 +176,12 @@ def lattice_bracket(recs: dict, config, lattice: str = "cubic", anchor: str = "c
                        lattice_records(recs, config, lattice, anchor, jitter).items()])
 
 
-def near_threshold(recs: dict, config) -> dict:
+def near_threshold(recs: dict, config, anchor: str = "corner") -> dict:
     """Our runs of a configuration closest to its threshold: the fastest growth run and the
-    slowest fragmentation run (the paper's lattice: cubic, corner-anchored, unrotated, no
-    jitter; None where a side is missing)."""
-    runs = sorted(((s.v, r) for s, r in lattice_records(recs, tuple(config)).items()),
+    slowest fragmentation run (cubic, unrotated, no jitter, anchored at ``anchor``: the
+    paper's corner by default; None where a side is missing)."""
+    runs = sorted(((s.v, r) for s, r in lattice_records(recs, tuple(config),
+                                                        anchor=anchor).items()),
                   key=lambda t: t[0])
     grow = [r for v, r in runs if r["growth"]]
     frag = [r for v, r in runs if not r["growth"]]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..published import published_brackets
-from ..records import lattice_records, load_records, unfinished_records
+from ..records import load_records, near_threshold, unfinished_records
 from ..tiers import PAPER_SPACING_MM
 
 REFERENCE = (0.35, 0.10, 0.06)
@@ -83,14 +83,9 @@ def bracketing_runs(tiers=("x4", "x3", "x2", "q2", "q1.5", "q1"), version: int =
     out = []
     for t in tiers:
         anchor = "centred" if tier_geometry(t) == "quarter" else "corner"
-        runs = sorted(lattice_records(load_records(t, physics_version=version), tuple(config),
-                                      anchor=anchor).values(), key=lambda r: r["scenario"]["v"])
-        grow = [r for r in runs if r["growth"]]
-        frag = [r for r in runs if not r["growth"]]
-        for side, r in (("growth", grow[-1] if grow else None),
-                        ("fragmentation", frag[0] if frag else None)):
-            if r is not None:
-                out.append((t, side, r))
+        near = near_threshold(load_records(t, physics_version=version), config, anchor)
+        out += [(t, side, near[side]) for side in ("growth", "fragmentation")
+                if near[side] is not None]
     return out
 
 
