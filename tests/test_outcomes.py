@@ -80,15 +80,16 @@ def test_decision_rule_validates_its_parameters():
 
 def test_internal_energy_rule_ignores_ejecta_but_not_a_linked_piece():
     """A settled body with ejecta flying off: the total kinetic energy stays at the
-    ejecta's 1e-4 E_init, so the rule in use never decides; the internal-energy rule
-    subtracts the bodies' bulk motion and decides.  A piece still linked to the body
+    ejecta's 1e-4 E_init, so the total-energy rule never decides; the internal-energy rule
+    (the rule in use) subtracts the bodies' bulk motion and decides.  A piece still linked to the body
     moves inside it (no bulk motion): neither rule decides.  No E_bulk: undecidable."""
     from porosph.run.simulation import DecisionRule
     t = [0.01 * k for k in range(1, 31)]
     inside = [10 ** (-1 - 0.3 * k) for k in range(30)]
     ejecta = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
                   E_kin_cm=[e + 1e-4 for e in inside], E_bulk=[1e-4] * 30)
-    total, internal = DecisionRule(), DecisionRule(energy="internal")
+    total, internal = DecisionRule(energy="total"), DecisionRule(energy="internal")
+    assert DecisionRule() == internal
     assert total.decide(ejecta, 1.0, 1.0) is None
     i = internal.decide(ejecta, 1.0, 1.0)
     assert i is not None and i == total.decide(dict(ejecta, E_kin_cm=inside), 1.0, 1.0)
@@ -107,7 +108,7 @@ def test_decision_from_history_matches_the_rule():
     from porosph.run.simulation import DecisionRule
     t = [0.01 * k for k in range(1, 31)]
     settled = dict(t=t, m1=[2.0] * 30, m1_tight=[2.0] * 30,
-                   E_kin_cm=[10 ** (-1 - 0.3 * k) for k in range(30)])
+                   E_kin_cm=[10 ** (-1 - 0.3 * k) for k in range(30)], E_bulk=[0.0] * 30)
     r = DecisionRule()
     i = r.decide(settled, 1.0, 1.0)
     first_quiet = next(k for k, e in enumerate(settled["E_kin_cm"]) if e < 1e-5)

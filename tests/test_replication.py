@@ -246,7 +246,8 @@ def _fake_record(root, sc, growth, e_kin, m1_end, frag_at=None):
     rec = dict(status="ok", growth=growth, early_stop=False, m1=m1_end, m_t=1.0, E_init=1.0,
                m_p=0.5, E_diss=0.5,
                wall_s=100.0, stop_reason="t_end", t_stop=0.4, scenario=asdict(sc),
-               history=dict(t=t, m1=m1, m1_tight=list(m1), E_kin_cm=[e_kin] * 40))
+               history=dict(t=t, m1=m1, m1_tight=list(m1), E_kin_cm=[e_kin] * 40,
+                            E_bulk=[0.0] * 40))
     io.write_json_atomic(rp.record_path(sc, "ci", root), rec)
 
 

@@ -228,7 +228,7 @@ def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
                                   E_init=1.0, m_p=0.5, E_diss=0.5, wall_s=100.0,
                                   stop_reason="t_end", t_stop=0.4,
                                   scenario=asdict(sc), history=h))
-    rules = (DecisionRule(), DecisionRule(energy="internal"))
+    rules = (DecisionRule(energy="total"), DecisionRule())
     every = studies.looser_rule_replay(tiers=("x4",), versions=(3,), rules=rules,
                                        root=tmp_path)
     assert [r["runs"] for r in every] == [2, 1]
@@ -311,3 +311,29 @@ def test_benchmark_labels_name_the_code_not_its_commit():
     assert code_label("before: 25a14dd (full-buffer zeroing)") == \
         "earlier code (full-buffer zeroing)"
     assert code_label("after: chunk_reach") == "current code: chunk_reach"
+
+
+def test_rule_in_use_is_validated_on_the_quarter_tiers_of_every_bulk_version(tmp_path):
+    """The rule-in-use replay reads v3-v5 records of the x and q tiers: a quarter record at
+    2.6 mm whose ejecta keep the total energy up is decided by the rule in use only, and a
+    v2 record (no E_bulk series, outside BULK_VERSIONS) is not replayed."""
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph import replication as rp
+    t = [0.01 * k for k in range(1, 41)]
+    inside = [10 ** (-1 - 0.3 * k) for k in range(40)]
+    h = dict(t=t, m1=[2.0] * 40, m1_tight=[2.0] * 40, E_kin_cm=[e + 1e-4 for e in inside],
+             E_bulk=[1e-4] * 40)
+    for tier, version in (("q1", 5), ("x4", 2)):
+        sc = rp.Scenario(0.35, 0.10, 0.06, 10.0)
+        io.write_json_atomic(rp.record_path(sc, tier, tmp_path, physics_version=version),
+                             dict(status="ok", growth=True, early_stop=True, m1=2.0, m_t=1.0,
+                                  E_init=1.0, m_p=0.5, E_diss=0.5, wall_s=100.0,
+                                  stop_reason="t_end", t_stop=0.4,
+                                  scenario=asdict(sc), history=h))
+    total, internal = studies.rule_in_use_replay(root=tmp_path)
+    assert (total["energy"], internal["energy"]) == ("total", "internal")
+    assert total["runs"] == internal["runs"] == 1
+    assert (total["decided"], internal["decided"], internal["wrong"]) == (0, 1, 0)
+    assert internal["fine_saved_h"] == internal["saved_h"] > 0

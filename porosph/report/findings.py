@@ -101,10 +101,18 @@ def performance_box(p: dict) -> str:
                    f"({q['speedup']:.2f}× faster; 2 threads, to its decision).")
     e = p["early_stop"]
     if e:
-        out.append(f"The early stop (kinetic energy below 10⁻⁵ E_init for 0.05 s) decides "
+        out.append(f"The early stop (kinetic energy in the centre-of-mass frame below "
+                   f"10⁻⁵ E_init for 0.05 s) decides "
                    f"{e['decided']} of {e['growth_runs']} growth runs among {e['runs']} "
                    f"full-length runs (v2) with {e['false_decisions']} wrong decisions, "
                    f"{e['speed_up']:.2f}× less wall time on that set.")
+    u = p.get("rule_in_use")
+    if u:
+        out.append(f"Read on the motion inside the bodies only (ejecta that have left no "
+                   f"longer count), the rule in use decides {u['decided']} of the "
+                   f"{u['runs']} v3–v5 runs that the total-energy rule left undecided to 1 s "
+                   f"or to fragmentation, with {u['wrong']} wrong decisions, saving "
+                   f"{100 * u['saved_share']:.0f} % of their wall time.")
     c, pr = p["cube"], p["profile"]
     if c:
         out.append(f"The step runs at {c['updates_per_s'] / 1e6:.2f} × 10⁶ particle-updates/s "

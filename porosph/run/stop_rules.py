@@ -33,16 +33,17 @@ class DecisionRule:
     separates stays above (the performance chapter; validated on every full-length record
     by replication.validate_early_stop).
 
-    ``energy``: which kinetic energy condition (1) reads.  "total" (the rule in use): all of
-    it in the centre-of-mass frame, so ejecta flying off a settled body keep a run
-    undecided to the end.  "internal": the motion inside the bodies only, E_kin_cm minus
-    the bodies' bulk motion (history E_bulk), so separated ejecta no longer count while a
-    piece still linked to a body does (replayed on the records, not yet in use)."""
+    ``energy``: which kinetic energy condition (1) reads.  "internal" (the rule in use):
+    the motion inside the bodies only, E_kin_cm minus the bodies' bulk motion (history
+    E_bulk), so separated ejecta, which never return, no longer count while a piece still
+    linked to a body does.  "total": all of it in the centre-of-mass frame, so ejecta
+    flying off a settled body keep a run undecided to the end (the rule of the records
+    written before; each record keeps its rule as ``decision_rule``)."""
 
     kinetic_fraction: float = 1e-5
     tight_link: float = 1.5
     hold: float = 0.05
-    energy: str = "total"
+    energy: str = "internal"
 
     def __post_init__(self):
         for name, lo, hi in (("kinetic_fraction", 0.0, 1.0), ("tight_link", 0.5, 2.4),

@@ -11,8 +11,13 @@ from ..records import load_records
 from ..tiers import PAPER_SPACING_MM, TIERS
 
 
-def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), DecisionRule()),
-                     physics_version: int | None = None):
+#: the rules replayed on v2's full-length runs, which predate E_bulk: the 10^-3 rule and the
+#: 10^-5 rule on the total kinetic energy
+TOTAL_RULES = (DecisionRule(kinetic_fraction=1e-3, energy="total"),
+               DecisionRule(energy="total"))
+
+
+def early_stop_rules(tiers, rules=TOTAL_RULES, physics_version: int | None = None):
     """Each growth-decision rule checked against every full-length run of ``tiers``
     (replication.validate_early_stop): runs, decisions, false decisions, worst m1 change
     and the wall time it saves."""
@@ -32,7 +37,7 @@ def early_stop_rules(tiers, rules=(DecisionRule(kinetic_fraction=1e-3), Decision
 
 
 #: looser growth rules replayed against the rule in use (the what-we-tried appendix)
-LOOSER_RULES = tuple(DecisionRule(kinetic_fraction=k, hold=h)
+LOOSER_RULES = tuple(DecisionRule(kinetic_fraction=k, hold=h, energy="total")
                      for k in (1e-5, 1e-4, 3e-4) for h in (0.05, 0.1, 0.2))
 
 
@@ -81,15 +86,32 @@ def looser_rule_replay(tiers=("x4", "x3", "x2", "x1.5", "x1"), versions=(2, 3),
     return rows
 
 
+#: the tiers and versions whose records carry the bodies' bulk motion (history E_bulk)
+BULK_TIERS = ("x4", "x3", "x2", "x1.5", "x1", "q4", "q3", "q2", "q1.5", "q1")
+BULK_VERSIONS = (3, 4, 5)
+
+
+def rule_in_use_replay(root=None) -> list[dict]:
+    """The rule in use (the bodies' internal motion) beside the total-energy rule it
+    replaced, replayed on the same records: every record of BULK_TIERS and BULK_VERSIONS
+    whose history shows the whole run (looser_rule_replay, common=True)."""
+    return looser_rule_replay(tiers=BULK_TIERS, versions=BULK_VERSIONS,
+                              rules=(DecisionRule(energy="total"), DecisionRule()),
+                              fine=("x2", "x1.5", "x1", "q2", "q1.5", "q1"), common=True,
+                              root=root)
+
+
 def early_stopped_counts(tiers, physics_version: int | None = None) -> list[dict]:
     """How many records of each tier stopped at a growth decision, per rule threshold."""
     counts: dict = {}
     for t in tiers:
         for r in load_records(t, physics_version=physics_version).values():
             if r.get("stop_reason") == "decided":
-                key = (t, r["decision_rule"]["kinetic_fraction"])
+                d = r["decision_rule"]
+                key = (t, d["kinetic_fraction"], d.get("energy", "total"))
                 counts[key] = counts.get(key, 0) + 1
-    return [dict(tier=t, kinetic_fraction=k, records=n) for (t, k), n in sorted(counts.items())]
+    return [dict(tier=t, kinetic_fraction=k, energy=e, records=n)
+            for (t, k, e), n in sorted(counts.items())]
 
 
 def tier_costs(tiers, versions) -> list[dict]:

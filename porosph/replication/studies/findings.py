@@ -185,12 +185,13 @@ def baseline_steps(version: int) -> dict | None:
 def performance(versions=(3, 5)) -> dict:
     """Everything the performance chapter's box states."""
     from .data import benchmark_rows, reference_wall, step_profile, timestep_bins
-    from .early_stop import early_stop_rules, tier_costs
+    from .early_stop import early_stop_rules, rule_in_use_replay, tier_costs
     costs = [dict(tier=r["tier"], spacing_mm=round(r["spacing_mm"], 2), runs=r["runs"],
                   wall_s_median=round(r["wall_s_median"])) for r in
              tier_costs(("x4", "x3", "x2"), (versions[0],))]
     rule = [r for r in early_stop_rules(("x4", "x3", "x2"), physics_version=2)
             if r["kinetic_fraction"] == 1e-5]
+    internal = rule_in_use_replay()[1]
     wall = reference_wall() or []
     cube = [r for r in benchmark_rows("pysph_ratio") or [] if r["threads"] == 2]
     prof = [r for r in step_profile() or [] if r["tier"] == "x1" and "one-pass" in r["build"]]
@@ -201,6 +202,10 @@ def performance(versions=(3, 5)) -> dict:
         early_stop=dict(runs=rule[0]["runs"], growth_runs=rule[0]["growth_runs"],
                         decided=rule[0]["decided"], false_decisions=rule[0]["false_decisions"],
                         speed_up=rule[0]["speed_up"]) if rule else None,
+        rule_in_use=dict(runs=internal["runs"], decided=internal["decided"],
+                         wrong=internal["wrong"],
+                         saved_share=round(internal["saved_h"] / internal["wall_h"], 3))
+        if internal["runs"] else None,
         reference_wall=[dict(tier=r["tier"], solver=r["solver"], wall_min=round(r["wall_min"], 1),
                              speedup=round(r["speedup"], 2), outcome=r["outcome"])
                         for r in wall],
