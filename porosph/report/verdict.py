@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import replication as rp
+from .. import physics
 
 #: 3-D tiers from the finest (the paper's spacing) to the coarsest; at each spacing the
 #: full solver on the paper's lattice first, then quarter symmetry on the axis-centred one
@@ -32,8 +33,11 @@ UNDETERMINED = "undetermined (one-sided)"
 
 def _brackets(configs, tier, version):
     """Our brackets at a tier: the paper's corner lattice, or the axis-centred lattice of a
-    quarter tier (the only one it runs)."""
-    recs = rp.load_records(tier, physics_version=version)
+    quarter tier (the only one it runs); a version's records with the time-step study's
+    runs of the same numerics (timestep.version_records), as the time-step chapter reads
+    them."""
+    from ..replication.timestep import version_records
+    recs = version_records(tier, physics.PHYSICS_VERSION if version is None else version)
     anchor = "centred" if rp.tier_geometry(tier) == "quarter" else "corner"
     return [rp.lattice_bracket(recs, c, anchor=anchor) for c in configs]
 
