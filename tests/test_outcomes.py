@@ -81,8 +81,9 @@ def test_decision_rule_validates_its_parameters():
 def test_internal_energy_rule_ignores_ejecta_but_not_a_linked_piece():
     """A settled body with ejecta flying off: the total kinetic energy stays at the
     ejecta's 1e-4 E_init, so the total-energy rule never decides; the internal-energy rule
-    (the rule in use) subtracts the bodies' bulk motion and decides.  A piece still linked to the body
-    moves inside it (no bulk motion): neither rule decides.  No E_bulk: undecidable."""
+    (the rule in use) subtracts the bodies' bulk motion and decides.  A piece still linked
+    to the body moves inside it (no bulk motion): neither rule decides.  No E_bulk:
+    undecidable."""
     from porosph.run.simulation import DecisionRule
     t = [0.01 * k for k in range(1, 31)]
     inside = [10 ** (-1 - 0.3 * k) for k in range(30)]

@@ -8,10 +8,9 @@ from .data import (  # noqa: F401
     read_data, benchmark_rows, step_profile, symmetry_speed, timestep_bins, large_n,
     quarter_step, reference_wall)
 from .early_stop import (  # noqa: F401
-    early_stop_rules, TOTAL_RULES, LOOSER_RULES, ENERGY_RULES, looser_rule_replay, rule_in_use_replay,
-    BULK_TIERS, BULK_VERSIONS,
-    early_stopped_counts,
-    tier_costs, energy_drift, dt_limit_summary, dt_step_tally)
+    early_stop_rules, TOTAL_RULES, LOOSER_RULES, ENERGY_RULES, BULK_TIERS, BULK_VERSIONS,
+    looser_rule_replay, rule_in_use_replay, early_stopped_counts, tier_costs, energy_drift,
+    dt_limit_summary, dt_step_tally)
 from .stability import (  # noqa: F401
     stability_grid, tensile_grid_comparison)
 from .hypotheses import (  # noqa: F401
