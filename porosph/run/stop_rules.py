@@ -37,8 +37,8 @@ class DecisionRule:
     the motion inside the bodies only, E_kin_cm minus the bodies' bulk motion (history
     E_bulk), so separated ejecta, which never return, no longer count while a piece still
     linked to a body does.  "total": all of it in the centre-of-mass frame, so ejecta
-    flying off a settled body keep a run undecided to the end (the rule of the records
-    written before; each record keeps its rule as ``decision_rule``)."""
+    flying off a settled body keep a run undecided to the end (the rule of older records;
+    each record keeps its rule as ``decision_rule``)."""
 
     kinetic_fraction: float = 1e-5
     tight_link: float = 1.5
