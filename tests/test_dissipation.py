@@ -63,3 +63,20 @@ def test_systematic_range_spans_the_bisected_settings_and_places_the_paper(monke
         16.0, "h1.0", 18.0, "frozen (v5)", 2)
     assert r["paper_inside"] is False  # the paper's 10.5 +- 0.5
     assert got["10cm-6cm-15%"]["paper_inside"] is True  # 7.5 +- 0.5 meets 6.75 +- 0.75
+
+
+def test_drop_scenes_of_the_frozen_setting_go_to_the_tier_records(monkeypatch):
+    import porosph.replication.runs as runs
+    calls = []
+    monkeypatch.setattr(d, "records", lambda variant: {})
+    monkeypatch.setattr(runs, "run_scenario", lambda sc, tier, root, threads, **k:
+                        calls.append((sc, tier, root, k["settings"])) or {})
+    d.run_drop_scenes(None)
+    d.run_drop_scenes("balsara")
+    assert [c[0] for c in calls] == 2 * list(d.DROP_SCENES)
+    assert {c[1] for c in calls} == {d.TIER}
+    assert [c[2] for c in calls[:3]] == [None] * 3 and [c[3] for c in calls[:3]] == [None] * 3
+    assert str(calls[3][2]).endswith("study/dissipation/balsara")
+    assert calls[3][3] == {"balsara": True}
+    with pytest.raises(ValueError, match="variant='weak'"):
+        d.run_drop_scenes("weak")

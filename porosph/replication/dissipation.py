@@ -91,13 +91,16 @@ def bisect_variant(family: str, variant: str, tol: float = 0.5, threads: int = 1
                             physics_version=BASE_VERSION, step=2 * tol)
 
 
-def run_drop_scenes(variant: str, threads: int = 1, checkpoint: bool = True) -> list[dict]:
-    """The drop scenes under a variant (recorded runs are reused)."""
+def run_drop_scenes(variant: str | None, threads: int = 1,
+                    checkpoint: bool = True) -> list[dict]:
+    """The drop scenes under a variant (None: the frozen setting, into the tier records);
+    recorded runs are reused."""
     from .runs import run_scenario
-    have = records(check_variant(variant))
-    return [have.get(sc) or run_scenario(sc, TIER, variant_root(variant), threads,
-                                         settings=VARIANTS[variant], checkpoint=checkpoint,
-                                         physics_version=BASE_VERSION)
+    root = None if variant is None else variant_root(variant)
+    settings = None if variant is None else VARIANTS[variant]
+    have = records(variant)
+    return [have.get(sc) or run_scenario(sc, TIER, root, threads, settings=settings,
+                                         checkpoint=checkpoint, physics_version=BASE_VERSION)
             for sc in DROP_SCENES]
 
 
@@ -194,7 +197,8 @@ def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
     checked before the first run."""
     from .jobs import run_pool
     for fam, variant in jobs:
-        check_variant(variant)
+        if fam != "drop" or variant is not None:
+            check_variant(variant)
         if fam != "drop":
             check_family(fam)
     return run_pool(_job, jobs, workers, "dissipation study", "job", progress)
