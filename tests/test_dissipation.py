@@ -12,7 +12,18 @@ def test_every_variant_is_a_valid_setting_changing_one_field():
     for name, over in d.VARIANTS.items():
         st = frozen_settings(d.BASE_VERSION, **over)
         changed = [k for k in base.__dict__ if getattr(st, k) != getattr(base, k)]
-        assert changed == list(over), name
+        assert sorted(changed) == sorted(over), name
+        if name not in d.COMBINED:
+            assert len(changed) == 1, name
+
+
+def test_a_combined_variant_is_exactly_the_union_of_its_parts():
+    for name, parts in d.COMBINED.items():
+        union = {}
+        for p in parts:
+            assert p not in d.COMBINED and not set(d.VARIANTS[p]) & set(union), (name, p)
+            union.update(d.VARIANTS[p])
+        assert d.VARIANTS[name] == union, name
 
 
 def test_unknown_jobs_are_refused_before_any_run(monkeypatch):

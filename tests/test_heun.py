@@ -56,6 +56,19 @@ def test_collision_conserves_momentum_and_closes_the_energy_budget():
     assert it.nlist.builds > 2  # rebuilt mid-run: the carried start-of-step state followed
 
 
+def test_with_the_group_codes_other_defaults_momentum_and_energy_still_close():
+    """Heun with variable h and the viscosity on the support (the dissipation study's
+    group_code variant): the pieces compose without breaking the conservation laws."""
+    from porosph.replication.dissipation import VARIANTS
+    st = frozen_settings(5, **VARIANTS["group_code"])
+    sc, it, e0, p0 = advanced_collision(st, MAT, t_end=0.003)
+    p1, _ = dg.momentum(it.P)
+    assert np.linalg.norm(p1 - p0) / (sc.m_p * sc.v) < 1e-12
+    eb = dg.energy_budget(it.P)
+    assert abs(eb["total"] - e0) / sc.e_init < 2e-3
+    assert it._hv is not None and np.ptp(it._hv) > 0  # the lengths do follow the volumes
+
+
 def test_refused_where_the_predictor_is_not_mirrored_and_for_unknown_names():
     q = collision(0.04, 0.02, 0.35, 10.0, 0.008, anchor="centred", geometry="quarter")
     with pytest.raises(ValueError, match="integrator='heun' runs in the full 3-D solver only"):

@@ -12,7 +12,9 @@ bracket each threshold and the cost per step.  The variants (NumericalSettings f
 - ``heun``: Heun's second-order Runge-Kutta instead of the leapfrog (two evaluations per
   step, as the group code's RK2 without its error control).
 - ``variable_h``: each particle's smoothing length follows its volume (a constant
-  neighbour number where the material compacts), as the group code's variable h.
+  neighbour number where the material compacts), as the group code's variable h;
+- ``group_code``: the three group-code defaults above at once (``av_support``,
+  ``variable_h``, ``heun``): the setting provenance points to, not a one-at-a-time change.
 
 Records: ``data/study/dissipation/<variant>/x3/p5/``; the frozen setting's own thresholds
 are the tier records of v5 (and, for the reference case, the time-step study's, which ran
@@ -37,7 +39,11 @@ DROP_SCENES = (Scenario(0.40, 0.10, 0.06, 2.0), Scenario(0.45, 0.10, 0.06, 2.5),
 #: NumericalSettings overrides of each variant
 VARIANTS = {"av_support": {"av_length": 2.0}, "h1.0": {"h_factor": 1.0},
             "h1.5": {"h_factor": 1.5}, "balsara": {"balsara": True},
-            "heun": {"integrator": "heun"}, "variable_h": {"variable_h": True}}
+            "heun": {"integrator": "heun"}, "variable_h": {"variable_h": True},
+            "group_code": {"av_length": 2.0, "variable_h": True, "integrator": "heun"}}
+
+#: the variants that combine one-at-a-time ones: {name: its parts}
+COMBINED = {"group_code": ("av_support", "variable_h", "heun")}
 
 
 def check_variant(variant: str) -> str:
@@ -140,7 +146,8 @@ def table(variants=tuple(VARIANTS)) -> list[dict]:
 
 
 def drop_table(variants=tuple(VARIANTS)) -> list[dict]:
-    """The drop scenes per setting: outcome, m1/m_t and the largest filling factor."""
+    """The drop scenes per setting: outcome, m1/m_t, the largest filling factor, the
+    energy split at the decision and the cost per step (ms)."""
     rows = []
     for variant in (None, *variants):
         recs = records(variant)
@@ -151,7 +158,9 @@ def drop_table(variants=tuple(VARIANTS)) -> list[dict]:
             h = r.get("history", {})
             rows.append(dict(scenario=sc.name, variant=variant or "frozen (v5)",
                              growth=bool(r["growth"]), m1_over_mt=r["m1"] / r["m_t"],
-                             phi_max=max(h["phi_max"]) if h.get("phi_max") else None))
+                             phi_max=max(h["phi_max"]) if h.get("phi_max") else None,
+                             energy=energy_split([r]),
+                             ms_per_step=1e3 * r["wall_s"] / r["steps"]))
     return rows
 
 
