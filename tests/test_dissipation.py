@@ -91,3 +91,48 @@ def test_drop_scenes_of_the_frozen_setting_go_to_the_tier_records(monkeypatch):
     assert calls[3][3] == {"balsara": True}
     with pytest.raises(ValueError, match="variant='weak'"):
         d.run_drop_scenes("weak")
+
+
+def test_finer_seeds_scale_the_frozen_and_shift_a_variant(monkeypatch):
+    import porosph.replication.timestep as ts
+    br = {(None, "x3"): Bracket(17.5, 18.5), (None, "q2"): Bracket(14.0, 15.0),
+          ("h1.0", "x3"): Bracket(15.5, 16.5), ("h1.0", "q2"): Bracket(None, 13.0)}
+    monkeypatch.setattr(d, "family_bracket", lambda f, v, tier=d.TIER: br[(v, tier)])
+    monkeypatch.setattr(ts, "version_records", lambda tier, v: tier)
+    monkeypatch.setattr(d, "lattice_bracket", lambda recs, config: {
+        "x2": Bracket(15.0, 15.5), "x3": Bracket(16.25, 16.75)}[recs])
+    # the frozen one's own q2 bracket is two-sided: it is the seed
+    assert d.finer_seed("10cm-6cm-25%", None) == Bracket(14.0, 15.0)
+    # a variant: frozen q2 (14.5) + its x3 shift (16.0 - 18.0)
+    assert d.finer_seed("10cm-6cm-25%", "h1.0") == Bracket(12.0, 13.0)
+    br[(None, "q2")] = Bracket(None, None)
+    # no q2 runs: 18.0 x v3's 15.25 / 16.5
+    assert d.finer_seed("10cm-6cm-25%", None) == Bracket(16.14, 17.14)
+    with pytest.raises(ValueError, match="needs two-sided thresholds"):
+        d.finer_seed("10cm-6cm-25%", "h1.0")
+
+
+def test_finer_refuses_full_3d_variants_before_any_run(monkeypatch):
+    import porosph.replication.runs as runs
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
+    for v in ("heun", "variable_h", "group_code"):
+        with pytest.raises(ValueError, match=f"variant='{v}' runs in full 3-D only"):
+            d.bisect_finer("10cm-6cm-25%", v)
+    with pytest.raises(ValueError, match="variant='weak'"):
+        d.bisect_finer("10cm-6cm-25%", "weak")
+
+
+def test_finer_jobs_follow_the_variants_that_move_a_family(monkeypatch):
+    row = lambda fam, var, dv: dict(family=fam, variant=var, dv_th=dv)
+    monkeypatch.setattr(d, "table", lambda variants: [
+        row("10cm-6cm-25%", "frozen (v5)", 0.0), row("10cm-6cm-25%", "h1.0", -2.0),
+        row("10cm-6cm-25%", "balsara", -1.5), row("10cm-6cm-15%", "av_support", 1.0),
+        row("10cm-6cm-15%", "h1.5", None)])
+    q = lambda fam: (d.FINER_TIER, fam)
+    assert d.finer_jobs() == [(q("10cm-6cm-25%"), None), (q("10cm-6cm-25%"), "h1.0"),
+                              (q("10cm-6cm-25%"), "balsara")]
+    ran = []
+    monkeypatch.setattr(d, "_job", lambda job: ran.append(job))
+    with pytest.raises(ValueError, match="variant='heun' runs in full 3-D only"):
+        d.run_study([(q("10cm-6cm-25%"), None), (q("10cm-6cm-25%"), "heun")], progress=False)
+    assert ran == []

@@ -16,14 +16,18 @@ bracket each threshold and the cost per step.  The variants (NumericalSettings f
 - ``group_code``: the three group-code defaults above at once (``av_support``,
   ``variable_h``, ``heun``): the setting provenance points to, not a one-at-a-time change.
 
-Records: ``data/study/dissipation/<variant>/x3/p5/``; the frozen setting's own thresholds
+A variant that moves a family by more than 1 m/s is bisected again at 5.2 mm in quarter
+symmetry (q2), beside the frozen setting there (:func:`finer_jobs`).
+
+Records: ``data/study/dissipation/<variant>/<tier>/p5/``; the frozen setting's own thresholds
 are the tier records of v5 (and, for the reference case, the time-step study's, which ran
 the same numerics before v5 was frozen).
 """
 from __future__ import annotations
 
 from .published import Bracket, Scenario, bracket_of
-from .records import lattice_records, load_records, near_threshold, study_root
+from .records import (lattice_bracket, lattice_records, load_records, near_threshold,
+                      study_root)
 
 BASE_VERSION = 5
 TIER = "x3"
@@ -60,23 +64,31 @@ def variant_root(variant: str):
     return study_root(f"dissipation/{check_variant(variant)}")
 
 
-def frozen_records() -> dict:
-    """The frozen setting's records at the study tier (v5's, with the time-step study's
-    runs of the same numerics)."""
+def frozen_records(tier: str = TIER) -> dict:
+    """The frozen setting's records at a tier (v5's, with the time-step study's runs of
+    the same numerics)."""
     from .timestep import version_records
-    return version_records(TIER, BASE_VERSION)
+    return version_records(tier, BASE_VERSION)
 
 
-def records(variant: str | None) -> dict:
-    """A variant's records (None: the frozen setting's)."""
+def records(variant: str | None, tier: str = TIER) -> dict:
+    """A variant's records at a tier (None: the frozen setting's)."""
     if variant is None:
-        return frozen_records()
-    return load_records(TIER, variant_root(variant), BASE_VERSION)
+        return frozen_records(tier)
+    return load_records(tier, variant_root(variant), BASE_VERSION)
 
 
-def family_bracket(family: str, variant: str | None) -> Bracket:
-    return bracket_of([(s.v, bool(r["growth"])) for s, r in
-                       lattice_records(records(variant), FAMILIES[check_family(family)]).items()])
+def _anchor(tier: str) -> str:
+    from .tiers import tier_scenario
+    return tier_scenario(DROP_SCENES[0], tier).anchor
+
+
+def family_bracket(family: str, variant: str | None, tier: str = TIER) -> Bracket:
+    """A family's bracket under a variant at a tier (its own lattice: corner, or centred
+    on a quarter tier)."""
+    runs = lattice_records(records(variant, tier), FAMILIES[check_family(family)],
+                           anchor=_anchor(tier))
+    return bracket_of([(s.v, bool(r["growth"])) for s, r in runs.items()])
 
 
 def bisect_variant(family: str, variant: str, tol: float = 0.5, threads: int = 1,
@@ -188,26 +200,103 @@ def systematic_range(variants=tuple(VARIANTS)) -> list[dict]:
     return out
 
 
+#: the re-measure tier of a variant that moves a family by more than 1 m/s: 5.2 mm in
+#: quarter symmetry (the variants the quarter solver runs: not heun, not variable_h)
+FINER_TIER = "q2"
+QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara")
+
+
+def finer_seed(family: str, variant: str | None, tol: float = 0.5) -> Bracket:
+    """Where a 5.2 mm bisection starts: its own runs' bracket where two-sided; else, for the
+    frozen setting, its 7.8 mm threshold times v3's 5.2/7.8 mm ratio of the family (v3 has
+    both tiers bisected), for a variant the frozen 5.2 mm threshold plus the variant's
+    7.8 mm shift; +- tol."""
+    from .timestep import version_records
+    have = family_bracket(family, variant, FINER_TIER)
+    if have.kind == "bracket":
+        return have
+    if variant is None:
+        config = FAMILIES[family]
+        v3 = [lattice_bracket(version_records(t, 3), config).v_th for t in ("x2", "x3")]
+        v = family_bracket(family, None).v_th
+        if v is None:
+            raise ValueError(f"{family} has no two-sided threshold of the frozen setting at "
+                             f"{TIER}: bisect it first")
+        if None not in v3:
+            v *= v3[0] / v3[1]
+    else:
+        f0, fv = family_bracket(family, None, FINER_TIER), family_bracket(family, variant)
+        g0 = family_bracket(family, None)
+        if None in (f0.v_th, fv.v_th, g0.v_th):
+            raise ValueError(f"{family} under {variant!r} needs two-sided thresholds of the "
+                             f"frozen setting at {FINER_TIER} and {TIER} and of the variant "
+                             f"at {TIER} to seed its {FINER_TIER} bisection")
+        v = f0.v_th + fv.v_th - g0.v_th
+    return Bracket(round(v - tol, 2), round(v + tol, 2))
+
+
+def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: int = 1,
+                 max_runs: int = 8, checkpoint: bool = True) -> dict:
+    """v_th of a family at 5.2 mm (quarter) under a variant (None: the frozen setting, into
+    the tier records) to +-tol, seeded by :func:`finer_seed`; resumable as
+    :func:`bisect_variant`."""
+    from .runs import bisect_threshold
+    check_family(family)
+    if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
+        raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
+                         f"valid: {list(QUARTER_VARIANTS)}")
+    seed = finer_seed(family, variant, tol)
+    return bisect_threshold(FAMILIES[family], FINER_TIER, tol=tol,
+                            root=None if variant is None else variant_root(variant),
+                            bracket=seed, max_runs=max_runs, threads=threads,
+                            checkpoint=checkpoint,
+                            settings=None if variant is None else VARIANTS[variant],
+                            physics_version=BASE_VERSION, step=2 * tol)
+
+
 #: (family or drop scenes, variant) in the order they run: the stickiest family first
 STUDY = tuple((f, v) for v in VARIANTS for f in ("10cm-6cm-25%", "10cm-6cm-15%",
                                                   "10cm-6cm-35%", "drop"))
 
 
+def finer_jobs(min_shift: float = 1.0) -> list:
+    """The 5.2 mm re-measures the 7.8 mm records call for: ((FINER_TIER, family), variant)
+    for every quarter-capable variant that moves a family by more than ``min_shift`` m/s,
+    after the frozen setting's own ((FINER_TIER, family), None)."""
+    out = []
+    for r in table(QUARTER_VARIANTS):
+        if r["dv_th"] is not None and abs(r["dv_th"]) > min_shift:
+            out += [j for j in (((FINER_TIER, r["family"]), None),
+                                ((FINER_TIER, r["family"]), r["variant"])) if j not in out]
+    return out
+
+
 def _job(job):
-    fam, variant = job
-    if fam == "drop":
+    what, variant = job
+    if what == "drop":
         return job, run_drop_scenes(variant)
-    return job, bisect_variant(fam, variant)
+    if isinstance(what, tuple):
+        return job, bisect_finer(what[1], variant)
+    return job, bisect_variant(what, variant)
 
 
-def run_study(jobs=STUDY, workers: int = 2, progress: bool = True) -> list:
-    """Every (family, variant) job of ``jobs`` on a process pool of ``workers`` (one numba
-    thread each); finished runs are reused, so a killed study resumes.  All jobs are
-    checked before the first run."""
+def run_study(jobs=None, workers: int = 2, progress: bool = True) -> list:
+    """Every job of ``jobs`` (default: :data:`STUDY`, then :func:`finer_jobs`) on a process
+    pool of ``workers`` (one numba thread each): (family, variant) bisects at 7.8 mm,
+    ("drop", variant) runs the drop scenes, ((FINER_TIER, family), variant) bisects at
+    5.2 mm.  Finished runs are reused, so a killed study resumes.  All jobs are checked
+    before the first run."""
     from .jobs import run_pool
-    for fam, variant in jobs:
-        if fam != "drop" or variant is not None:
+    jobs = list(STUDY) + finer_jobs() if jobs is None else list(jobs)
+    for what, variant in jobs:
+        if isinstance(what, tuple):
+            check_family(what[1])
+            if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
+                raise ValueError(f"variant={variant!r} runs in full 3-D only; at "
+                                 f"{FINER_TIER} valid: {list(QUARTER_VARIANTS)}")
+            continue
+        if what != "drop" or variant is not None:
             check_variant(variant)
-        if fam != "drop":
-            check_family(fam)
+        if what != "drop":
+            check_family(what)
     return run_pool(_job, jobs, workers, "dissipation study", "job", progress)
