@@ -134,26 +134,31 @@ def energy_split(recs) -> dict | None:
             for k, e in keys.items()}
 
 
-def table(variants=tuple(VARIANTS)) -> list[dict]:
-    """One row per (family, setting) with records: the bracket, its shift against the
-    frozen setting's, the energy split of the two bracketing runs, the runs, and the cost
-    per step (median wall time per step of its runs, ms)."""
+def table(variants=tuple(VARIANTS), tier: str = TIER) -> list[dict]:
+    """One row per (family, setting) with records at ``tier``: the bracket, its shift
+    against the frozen setting's there, the energy split of the two bracketing runs, the
+    runs, and the cost per step (median wall time per step of its runs, ms).  At a tier
+    other than the study's, only the families some variant has runs of."""
     import numpy as np
     rows = []
-    frozen = {f: family_bracket(f, None) for f in FAMILIES}
+    anchor = _anchor(tier)
     for fam, config in FAMILIES.items():
+        f0 = family_bracket(fam, None, tier)
+        mine = []
         for variant in (None, *variants):
-            recs = records(variant)
-            runs = list(lattice_records(recs, config).values())
+            recs = records(variant, tier)
+            runs = list(lattice_records(recs, config, anchor=anchor).values())
             if not runs:
                 continue
             b = bracket_of([(r["scenario"]["v"], bool(r["growth"])) for r in runs])
-            f0 = frozen[fam]
-            rows.append(dict(
-                family=fam, variant=variant or "frozen (v5)", ours=b.describe(), v_th=b.v_th,
-                err=b.err, v_grow=b.v_grow, v_frag=b.v_frag, dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None,
-                runs=len(runs), energy=energy_split(near_threshold(recs, config).values()),
+            mine.append(dict(
+                family=fam, tier=tier, variant=variant or "frozen (v5)", ours=b.describe(),
+                v_th=b.v_th, err=b.err, v_grow=b.v_grow, v_frag=b.v_frag,
+                dv_th=(b.v_th - f0.v_th) if (b.v_th and f0.v_th) else None, runs=len(runs),
+                energy=energy_split(near_threshold(recs, config, anchor).values()),
                 ms_per_step=float(np.median([1e3 * r["wall_s"] / r["steps"] for r in runs]))))
+        if tier == TIER or any(not r["variant"].startswith("frozen") for r in mine):
+            rows += mine
     return rows
 
 

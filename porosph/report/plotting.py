@@ -405,9 +405,12 @@ def tornado_figure(rows, paper: dict):
     ('>': still grows there, '<': fragments there)."""
     import matplotlib.pyplot as plt
     fams = list(dict.fromkeys(r["family"] for r in rows))
-    fig, axes = plt.subplots(1, max(len(fams), 1), figsize=(3.6 * max(len(fams), 1), 3.2),
-                             squeeze=False)
-    for ax, fam in zip(axes[0], fams):
+    ncol = min(max(len(fams), 1), 3)
+    nrow = -(-max(len(fams), 1) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 3.2 * nrow), squeeze=False)
+    for ax in axes.flat[len(fams):]:
+        ax.set_visible(False)
+    for ax, fam in zip(axes.flat, fams):
         mine = [r for r in rows if r["family"] == fam]
         frozen = next((r for r in mine if r["variant"].startswith("frozen")), None)
         pb = paper.get(fam)
