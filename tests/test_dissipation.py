@@ -136,3 +136,11 @@ def test_finer_jobs_follow_the_variants_that_move_a_family(monkeypatch):
     with pytest.raises(ValueError, match="variant='heun' runs in full 3-D only"):
         d.run_study([(q("10cm-6cm-25%"), None), (q("10cm-6cm-25%"), "heun")], progress=False)
     assert ran == []
+
+
+def test_a_frozen_threshold_already_bisected_at_5mm_is_not_run_again(monkeypatch):
+    import porosph.replication.runs as runs
+    monkeypatch.setattr(d, "family_bracket", lambda f, v, tier=d.TIER: Bracket(13.9, 14.4))
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
+    got = d.bisect_finer("10cm-6cm-35%", None)
+    assert (got["v_th"], got["err"], got["converged"]) == (14.15, 0.25, True)

@@ -251,6 +251,10 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
         raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
                          f"valid: {list(QUARTER_VARIANTS)}")
     seed = finer_seed(family, variant, tol)
+    if seed.kind == "bracket" and seed.v_frag - seed.v_grow <= 2 * tol:
+        # already bisected (the frozen setting's runs may sit in another study's root)
+        return dict(config=FAMILIES[family], v_th=seed.v_th, err=seed.err,
+                    v_grow=seed.v_grow, v_frag=seed.v_frag, runs=[], converged=True)
     return bisect_threshold(FAMILIES[family], FINER_TIER, tol=tol,
                             root=None if variant is None else variant_root(variant),
                             bracket=seed, max_runs=max_runs, threads=threads,
@@ -271,8 +275,8 @@ def finer_jobs(min_shift: float = 1.0) -> list:
     out = []
     for r in table(QUARTER_VARIANTS):
         if r["dv_th"] is not None and abs(r["dv_th"]) > min_shift:
-            out += [j for j in (((FINER_TIER, r["family"]), None),
-                                ((FINER_TIER, r["family"]), r["variant"])) if j not in out]
+            q = (FINER_TIER, r["family"])
+            out += [j for j in ((q, None), (q, r["variant"])) if j not in out]
     return out
 
 

@@ -69,13 +69,15 @@ def fidelity_box(f: dict) -> str:
                    "(v3); nearly all the rest is plastic work. The coarser the lattice, the "
                    "more the viscosity dissipates, and the stickier the aggregates.")
     for ds in f.get("dissipation", []):
-        if ds["family"] == "10cm-6cm-35%":
-            continue  # the reference case is stated above
         moved = "; ".join(f"{v['variant']} {v['dv_th']:+.2f}" for v in ds["variants"])
         out.append(f"At 7.8 mm under v5, {ds['family']} has v_th {_pm(ds['frozen'])} m/s, "
-                   f"{ds['to_paper']:+.2f} from the paper's; one numerical choice changed at a "
-                   "time moves it by " + (moved + " m/s" if moved else
-                                          "— (no variant bisected yet)") + ".")
+                   f"{ds['to_paper']:+.2f} from the paper's; the study's variants "
+                   "move it by " + (moved + " m/s" if moved else
+                                    "— (no variant bisected yet)") + ".")
+    if f.get("dissipation"):
+        out.append("No setting is frozen from this study: the paper states none of these "
+                   "choices, and the group code's defaults are a later code's; per family, "
+                   "the span of these thresholds is the systematic range on the verdict page.")
     d = f["drop"]
     if d:
         out.append(f"The drop at φ ≥ 37 % is absent: at {_mm(d['spacing_mm'])} (v{d['physics_version']}) "
