@@ -470,6 +470,8 @@ def test_bisection_widens_by_steps_and_passes_the_material_rule(tmp_path, monkey
     assert {m["radial_return"] for _, m in seen} == {True}
     # widening: an end moves by 0.5, 1, 2, 4 m/s from the seed, then bisection
     assert [v for v, _ in seen][:len(first)] == first and len(seen) <= len(first) + 3
+    # each speed once: the end kept from widening is not run (or counted) again
+    assert len({v for v, _ in seen}) == len(seen) == len(res["runs"])
 
 
 def test_bisection_refuses_a_bad_step_before_any_run(tmp_path, monkeypatch):

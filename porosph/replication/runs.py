@@ -367,8 +367,11 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
     lo = b.v_grow if b.v_grow is not None else (b.v_frag / 1.5 if b.v_frag else 5.0)
     hi = b.v_frag if b.v_frag is not None else min(lo * 1.5, max(v_max, lo))
     runs = []
+    known = {}  # speed -> outcome: an end re-tested after widening costs no run slot
 
     def outcome(v):
+        if round(v, 4) in known:
+            return known[round(v, 4)]
         sc = tier_scenario(Scenario(phi, R_t, R_p, round(v, 4), **lattice), tier)
         rec = load_records(tier, root, version).get(sc) or run_scenario(
             sc, tier, root, threads, settings=settings, material=material,
@@ -379,6 +382,7 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
         if rec.get("status") != "ok":
             raise RuntimeError(f"{sc.name} at {tier}: {rec.get('status')} {rec.get('error')}")
         runs.append((sc.v, bool(rec["growth"])))
+        known[round(v, 4)] = bool(rec["growth"])
         return bool(rec["growth"])
 
     widen = step
