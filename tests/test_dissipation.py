@@ -144,3 +144,15 @@ def test_a_frozen_threshold_already_bisected_at_5mm_is_not_run_again(monkeypatch
     monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
     got = d.bisect_finer("10cm-6cm-35%", None)
     assert (got["v_th"], got["err"], got["converged"]) == (14.15, 0.25, True)
+
+
+def test_a_seed_one_bisection_wide_is_still_bisected(monkeypatch):
+    """Only the family's own 5.2 mm runs count as bisected; a seed is where runs start."""
+    import porosph.replication.runs as runs
+    seen = {}
+    monkeypatch.setattr(d, "family_bracket", lambda f, v, tier=d.TIER: Bracket(None, None))
+    monkeypatch.setattr(d, "finer_seed", lambda f, v, tol: Bracket(16.09, 17.09))
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: seen.update(k) or {})
+    d.bisect_finer("10cm-6cm-25%", None)
+    assert seen["bracket"] == Bracket(16.09, 17.09) and seen["root"] is None
+    assert seen["settings"] is None

@@ -250,11 +250,12 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
     if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
         raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
                          f"valid: {list(QUARTER_VARIANTS)}")
-    seed = finer_seed(family, variant, tol)
-    if seed.kind == "bracket" and seed.v_frag - seed.v_grow <= 2 * tol:
+    have = family_bracket(family, variant, FINER_TIER)
+    if have.kind == "bracket" and have.v_frag - have.v_grow <= 2 * tol + 1e-9:
         # already bisected (the frozen setting's runs may sit in another study's root)
-        return dict(config=FAMILIES[family], v_th=seed.v_th, err=seed.err,
-                    v_grow=seed.v_grow, v_frag=seed.v_frag, runs=[], converged=True)
+        return dict(config=FAMILIES[family], v_th=have.v_th, err=have.err,
+                    v_grow=have.v_grow, v_frag=have.v_frag, runs=[], converged=True)
+    seed = finer_seed(family, variant, tol)
     return bisect_threshold(FAMILIES[family], FINER_TIER, tol=tol,
                             root=None if variant is None else variant_root(variant),
                             bracket=seed, max_runs=max_runs, threads=threads,
