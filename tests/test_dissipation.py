@@ -103,8 +103,8 @@ def test_finer_seeds_scale_the_frozen_and_shift_a_variant(monkeypatch):
         "x2": Bracket(15.0, 15.5), "x3": Bracket(16.25, 16.75)}[recs])
     # the frozen one's own q2 bracket is two-sided: it is the seed
     assert d.finer_seed("10cm-6cm-25%", None) == Bracket(14.0, 15.0)
-    # a variant: frozen q2 (14.5) + its x3 shift (16.0 - 18.0)
-    assert d.finer_seed("10cm-6cm-25%", "h1.0") == Bracket(12.0, 13.0)
+    # a variant: frozen q2 (14.5) x its x3 ratio (16.0 / 18.0)
+    assert d.finer_seed("10cm-6cm-25%", "h1.0") == Bracket(12.39, 13.39)
     br[(None, "q2")] = Bracket(None, None)
     # no q2 runs: 18.0 x v3's 15.25 / 16.5
     assert d.finer_seed("10cm-6cm-25%", None) == Bracket(16.14, 17.14)

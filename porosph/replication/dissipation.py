@@ -214,8 +214,8 @@ QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara")
 def finer_seed(family: str, variant: str | None, tol: float = 0.5) -> Bracket:
     """Where a 5.2 mm bisection starts: its own runs' bracket where two-sided; else, for the
     frozen setting, its 7.8 mm threshold times v3's 5.2/7.8 mm ratio of the family (v3 has
-    both tiers bisected), for a variant the frozen 5.2 mm threshold plus the variant's
-    7.8 mm shift; +- tol."""
+    both tiers bisected), for a variant the frozen 5.2 mm threshold times the variant's
+    7.8 mm ratio to the frozen one; +- tol."""
     from .timestep import version_records
     have = family_bracket(family, variant, FINER_TIER)
     if have.kind == "bracket":
@@ -236,7 +236,7 @@ def finer_seed(family: str, variant: str | None, tol: float = 0.5) -> Bracket:
             raise ValueError(f"{family} under {variant!r} needs two-sided thresholds of the "
                              f"frozen setting at {FINER_TIER} and {TIER} and of the variant "
                              f"at {TIER} to seed its {FINER_TIER} bisection")
-        v = f0.v_th + fv.v_th - g0.v_th
+        v = f0.v_th * fv.v_th / g0.v_th
     return Bracket(round(v - tol, 2), round(v + tol, 2))
 
 
