@@ -266,4 +266,5 @@ def test_verdict_page_systematic_range_matches_the_records():
     from porosph.replication import dissipation
     shown = book.stamps(_page("verdict"), "systematic_range")
     assert shown, "the verdict page records no systematic-range stamp"
-    assert shown[-1] == json.loads(json.dumps(dict(rows=dissipation.systematic_range())))
+    assert shown[-1] == json.loads(json.dumps(dict(rows=dissipation.systematic_range(),
+                                                   fall=dissipation.reference_fall())))

@@ -156,3 +156,16 @@ def test_a_seed_one_bisection_wide_is_still_bisected(monkeypatch):
     d.bisect_finer("10cm-6cm-25%", None)
     assert seen["bracket"] == Bracket(16.09, 17.09) and seen["root"] is None
     assert seen["settings"] is None
+
+
+def test_reference_fall_is_from_the_study_tier_to_the_finest_bisected(monkeypatch):
+    import porosph.replication.timestep as ts
+    row = lambda tier, mm, v, vth, g="3d": dict(tier=tier, spacing_mm=mm, physics_version=v,
+                                                 v_th=vth, geometry=g)
+    monkeypatch.setattr(ts, "reference_ladder", lambda: [
+        row("x3", 7.8, 5, 20.87), row("x3", 7.8, 3, 16.87), row("q1.5", 3.9, 5, None, "quarter"),
+        row("q1", 2.6, 5, 10.75, "quarter"), row("q1", 2.6, 3, 9.0, "quarter")])
+    f = d.reference_fall()
+    assert (f["coarse"], f["fine"], f["fine_mm"], f["fall"]) == (20.87, 10.75, 2.6, 10.12)
+    monkeypatch.setattr(ts, "reference_ladder", lambda: [row("q1", 2.6, 5, 10.75)])
+    assert d.reference_fall() is None

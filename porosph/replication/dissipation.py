@@ -205,6 +205,22 @@ def systematic_range(variants=tuple(VARIANTS)) -> list[dict]:
     return out
 
 
+def reference_fall() -> dict | None:
+    """How far the frozen setting's reference threshold (10cm-6cm-35 %) still falls from
+    the study's spacing to the finest one bisected: the caveat on a 7.8 mm span."""
+    from .timestep import reference_ladder
+    rows = [r for r in reference_ladder()
+            if r["physics_version"] == BASE_VERSION and r["v_th"] is not None]
+    at = [r for r in rows if r["tier"] == TIER]
+    if not at or not rows:
+        return None
+    fine = min(rows, key=lambda r: r["spacing_mm"])
+    return dict(physics_version=BASE_VERSION, coarse=round(at[0]["v_th"], 2),
+                coarse_mm=round(at[0]["spacing_mm"], 1), fine=round(fine["v_th"], 2),
+                fine_mm=round(fine["spacing_mm"], 1), fine_geometry=fine["geometry"],
+                fall=round(at[0]["v_th"] - fine["v_th"], 2))
+
+
 #: the re-measure tier of a variant that moves a family by more than 1 m/s: 5.2 mm in
 #: quarter symmetry (the variants the quarter solver runs: not heun, not variable_h)
 FINER_TIER = "q2"
