@@ -93,7 +93,7 @@ def test_drop_scenes_of_the_frozen_setting_go_to_the_tier_records(monkeypatch):
         d.run_drop_scenes("weak")
 
 
-def test_finer_seeds_scale_the_frozen_and_shift_a_variant(monkeypatch):
+def test_finer_seeds_scale_the_frozen_threshold_and_a_variants(monkeypatch):
     import porosph.replication.timestep as ts
     br = {(None, "x3"): Bracket(17.5, 18.5), (None, "q2"): Bracket(14.0, 15.0),
           ("h1.0", "x3"): Bracket(15.5, 16.5), ("h1.0", "q2"): Bracket(None, 13.0)}

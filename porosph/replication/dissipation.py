@@ -79,6 +79,7 @@ def records(variant: str | None, tier: str = TIER) -> dict:
 
 
 def _anchor(tier: str) -> str:
+    """The lattice anchor a tier runs (axis-centred on quarter tiers, else the corner)."""
     from .tiers import tier_scenario
     return tier_scenario(DROP_SCENES[0], tier).anchor
 
@@ -212,7 +213,7 @@ def reference_fall() -> dict | None:
     rows = [r for r in reference_ladder()
             if r["physics_version"] == BASE_VERSION and r["v_th"] is not None]
     at = [r for r in rows if r["tier"] == TIER]
-    if not at or not rows:
+    if not at:
         return None
     fine = min(rows, key=lambda r: r["spacing_mm"])
     return dict(physics_version=BASE_VERSION, coarse=round(at[0]["v_th"], 2),
@@ -225,6 +226,12 @@ def reference_fall() -> dict | None:
 #: quarter symmetry (the variants the quarter solver runs: not heun, not variable_h)
 FINER_TIER = "q2"
 QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara")
+
+
+def _check_finer_variant(variant: str | None) -> None:
+    if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
+        raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
+                         f"valid: {list(QUARTER_VARIANTS)}")
 
 
 def finer_seed(family: str, variant: str | None, tol: float = 0.5) -> Bracket:
@@ -263,9 +270,7 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
     :func:`bisect_variant`."""
     from .runs import bisect_threshold
     check_family(family)
-    if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
-        raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
-                         f"valid: {list(QUARTER_VARIANTS)}")
+    _check_finer_variant(variant)
     have = family_bracket(family, variant, FINER_TIER)
     if have.kind == "bracket" and have.v_frag - have.v_grow <= 2 * tol + 1e-9:
         # already bisected (the frozen setting's runs may sit in another study's root)
@@ -317,9 +322,7 @@ def run_study(jobs=None, workers: int = 2, progress: bool = True) -> list:
     for what, variant in jobs:
         if isinstance(what, tuple):
             check_family(what[1])
-            if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
-                raise ValueError(f"variant={variant!r} runs in full 3-D only; at "
-                                 f"{FINER_TIER} valid: {list(QUARTER_VARIANTS)}")
+            _check_finer_variant(variant)
             continue
         if what != "drop" or variant is not None:
             check_variant(variant)
