@@ -143,15 +143,16 @@ def table(variants=tuple(VARIANTS), tier: str = TIER) -> list[dict]:
     import numpy as np
     rows = []
     anchor = _anchor(tier)
+    by_variant = {v: records(v, tier) for v in (None, *variants)}  # each read once
     for fam, config in FAMILIES.items():
-        f0 = family_bracket(fam, None, tier)
-        mine = []
-        for variant in (None, *variants):
-            recs = records(variant, tier)
+        mine, f0 = [], Bracket(None, None)  # the frozen bracket, first of the loop
+        for variant, recs in by_variant.items():
             runs = list(lattice_records(recs, config, anchor=anchor).values())
             if not runs:
                 continue
             b = bracket_of([(r["scenario"]["v"], bool(r["growth"])) for r in runs])
+            if variant is None:
+                f0 = b
             mine.append(dict(
                 family=fam, tier=tier, variant=variant or "frozen (v5)", ours=b.describe(),
                 v_th=b.v_th, err=b.err, v_grow=b.v_grow, v_frag=b.v_frag,
