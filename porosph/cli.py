@@ -451,8 +451,8 @@ def cmd_study(args) -> int:
         print(f"porosph study: kept {len(kept)} unfinished run(s): "
               + ", ".join(r["name"] for r in kept))
     elif args.name == "paper-spacing":
-        for claim, config, res in paper_spacing.run_campaign(threads=args.threads):
-            print(f"{claim} {config}: v_th {res['v_th']} +- {res['err']}")
+        for claim, config, tier, res in paper_spacing.run_campaign(threads=args.threads):
+            print(f"{claim} {config} {tier}: v_th {res['v_th']} +- {res['err']}")
     else:
         mod = timestep if args.name == "timestep" else dissipation
         for job, res in mod.run_study(workers=args.workers):

@@ -13,9 +13,8 @@ def test_a_configuration_outside_the_campaign_is_refused_before_any_run(monkeypa
 
 
 def _brackets(monkeypatch, table):
-    monkeypatch.setattr(ps, "load_records", lambda t, physics_version=None: t)
-    monkeypatch.setattr(ps, "_centred", lambda recs, c: table.get((recs, tuple(c)),
-                                                                 Bracket(None, None)))
+    monkeypatch.setattr(ps, "_bracket", lambda t, c: table.get((t, tuple(c)),
+                                                               Bracket(None, None)))
 
 
 def test_seed_prefers_the_configurations_own_runs(monkeypatch):
@@ -34,6 +33,42 @@ def test_seed_scales_the_coarser_threshold_by_the_reference_ratio(monkeypatch):
     assert (got.v_grow, got.v_frag) == (7.71, 8.71)
 
 
+def test_a_q2_seed_comes_from_the_finest_full_3d_tier_both_have(monkeypatch):
+    c, ref = (0.35, 0.10, 0.10), ps.REFERENCE
+    table = {("q2", ref): Bracket(13.5, 14.5), ("x4", ref): Bracket(21.0, 22.0),
+             ("x4", c): Bracket(11.5, 12.5), ("x3", c): Bracket(10.0, 11.0)}
+    _brackets(monkeypatch, table)
+    got = ps.seed(c, "q2")  # x3 lacks the reference: 12 x 14 / 21.5 = 7.81
+    assert (got.v_grow, got.v_frag) == (7.31, 8.31)
+    table[("x3", ref)] = Bracket(20.5, 21.5)
+    got = ps.seed(c, "q2")  # 10.5 x 14 / 21 = 7.0
+    assert (got.v_grow, got.v_frag) == (6.5, 7.5)
+
+
 def test_seed_falls_back_to_the_papers_bracket(monkeypatch):
     _brackets(monkeypatch, {})
     assert ps.seed((0.35, 0.08, 0.06)).describe() == "10.5 +- 0.5"
+    assert ps.seed((0.35, 0.08, 0.06), "q2").describe() == "10.5 +- 0.5"
+
+
+def test_a_rung_outside_the_campaign_is_refused():
+    with pytest.raises(ValueError, match="tier='x1' is unknown"):
+        ps.seed(ps.REFERENCE, "x1")
+    with pytest.raises(ValueError, match="tier='q3' is unknown"):
+        ps.run_campaign(rungs=("q2", "q3"), progress=False)
+
+
+def test_a_bracket_already_bisected_elsewhere_is_not_run_again(monkeypatch):
+    import porosph.replication.runs as runs
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
+    _brackets(monkeypatch, {("q2", ps.REFERENCE): Bracket(13.9, 14.4)})
+    got = ps.bisect(ps.REFERENCE, "q2")
+    assert (got["v_th"], got["runs"], got["converged"]) == (14.15, [], True)
+
+
+def test_the_campaign_climbs_the_coarser_rung_for_every_job_first(monkeypatch):
+    asked = []
+    monkeypatch.setattr(ps, "bisect", lambda c, t, threads=1: asked.append((t, c)) or {})
+    ps.run_campaign(ps.JOBS[:2], progress=False)
+    assert asked == [("q2", ps.JOBS[0][1]), ("q2", ps.JOBS[1][1]),
+                     ("q1", ps.JOBS[0][1]), ("q1", ps.JOBS[1][1])]

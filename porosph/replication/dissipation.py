@@ -269,14 +269,13 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
     """v_th of a family at 5.2 mm (quarter) under a variant (None: the frozen setting, into
     the tier records) to +-tol, seeded by :func:`finer_seed`; resumable as
     :func:`bisect_variant`."""
-    from .runs import bisect_threshold
+    from .runs import bisect_threshold, bisected
     check_family(family)
     _check_finer_variant(variant)
-    have = family_bracket(family, variant, FINER_TIER)
-    if have.kind == "bracket" and have.v_frag - have.v_grow <= 2 * tol + 1e-9:
-        # already bisected (the frozen setting's runs may sit in another study's root)
-        return dict(config=FAMILIES[family], v_th=have.v_th, err=have.err,
-                    v_grow=have.v_grow, v_frag=have.v_frag, runs=[], converged=True)
+    # the frozen setting's runs may sit in another study's root
+    done = bisected(FAMILIES[family], family_bracket(family, variant, FINER_TIER), tol)
+    if done is not None:
+        return done
     seed = finer_seed(family, variant, tol)
     return bisect_threshold(FAMILIES[family], FINER_TIER, tol=tol,
                             root=None if variant is None else variant_root(variant),

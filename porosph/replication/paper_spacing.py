@@ -2,21 +2,26 @@
 (tier q1, the axis-centred lattice), under the version the time-step study froze, run
 resumably and in the order of the claims they decide.
 
-A q1 run costs one to three hours on one core, so the campaign spans sessions: every run
-checkpoints (a killed campaign resumes inside the run it was in, on the same machine), and
-:func:`keep_unfinished_runs` turns the checkpoints of runs still undecided into committable
-``unfinished`` records before a machine is given back.  Each bisection starts from the
-configuration's threshold one rung coarser (q2, 5.2 mm) scaled by the reference case's
-q1/q2 ratio where both are known, else from the paper's bracket.
+The campaign climbs two rungs: every configuration is first bisected at q2 (5.2 mm, minutes
+a run), then at q1 (2.6 mm, one to three hours a run on one core).  Each rung starts from the
+configuration's threshold one rung coarser scaled by the reference case's ratio between the
+two rungs (for q2 the finest full-3-D tier where both are bisected), else from the paper's
+bracket.  Every run checkpoints (a killed campaign resumes inside the run it was in, on the
+same machine), and :func:`keep_unfinished_runs` turns the checkpoints of runs still undecided
+into committable ``unfinished`` records before a machine is given back.
 """
 from __future__ import annotations
 
 from .published import Bracket, Scenario, published_brackets
-from .records import lattice_bracket, load_records, record_path
+from .records import lattice_bracket, record_path
 
 VERSION = 5
 TIER = "q1"
 COARSER = "q2"
+#: the rungs in the order the campaign climbs them
+RUNGS = (COARSER, TIER)
+#: full-3-D tiers a q2 bisection may be seeded from, finest first
+FULL_3D = ("x3", "x4")
 
 #: (claim, (phi, R_t [m], R_p [m])) in the order they run: the reference case, the large
 #: projectile, the target-size series and the constant-ratio series, all at phi = 35 %
@@ -28,28 +33,39 @@ JOBS = (("reference case", (0.35, 0.10, 0.06)), ("projectile size", (0.35, 0.10,
 REFERENCE = JOBS[0][1]
 
 
-def _centred(recs, config) -> Bracket:
-    return lattice_bracket(recs, config, anchor="centred")
+def _bracket(tier: str, config) -> Bracket:
+    """Our bracket of a configuration at a tier under VERSION (quarter tiers: the
+    axis-centred lattice they run; full-3-D tiers: the paper's corner lattice)."""
+    from .timestep import version_records
+    anchor = "centred" if tier.startswith("q") else "corner"
+    return lattice_bracket(version_records(tier, VERSION), config, anchor=anchor)
 
 
-def seed(config, tol: float = 0.5) -> Bracket:
-    """Where a configuration's bisection starts: its own q1 runs where it has some (their
-    bracket, or 2 tol beyond a one-sided one), else its q2 threshold times the reference
-    case's q1/q2 ratio +- tol, else the paper's bracket."""
-    fine, coarse = (load_records(t, physics_version=VERSION) for t in (TIER, COARSER))
-    have = _centred(fine, config)
+def _check_rung(tier: str) -> str:
+    from .. import checks
+    return checks.one_of("tier", tier, RUNGS)
+
+
+def seed(config, tier: str = TIER, tol: float = 0.5) -> Bracket:
+    """Where a configuration's bisection at ``tier`` (q2 or q1) starts: its own runs there
+    where it has some (their bracket, or 2 tol beyond a one-sided one), else its threshold one
+    rung coarser times the reference case's ratio between the rungs, +- tol, else the
+    paper's bracket."""
+    _check_rung(tier)
+    have = _bracket(tier, config)
     if have.kind == "bracket":
         return have
     if have.v_frag is not None and have.v_grow is None:
         return Bracket(round(have.v_frag - 2 * tol, 2), have.v_frag)
     if have.v_grow is not None and have.v_frag is None:
         return Bracket(have.v_grow, round(have.v_grow + 2 * tol, 2))
-    ref_f, ref_c, mine = _centred(fine, REFERENCE), _centred(coarse, REFERENCE), \
-        _centred(coarse, config)
-    if None in (ref_f.v_th, ref_c.v_th, mine.v_th):
-        return published_brackets()[tuple(config)]
-    v = mine.v_th * ref_f.v_th / ref_c.v_th
-    return Bracket(round(v - tol, 2), round(v + tol, 2))
+    ref = _bracket(tier, REFERENCE).v_th
+    for coarse in ((COARSER,) if tier == TIER else FULL_3D):
+        ref_c, mine = _bracket(coarse, REFERENCE).v_th, _bracket(coarse, config).v_th
+        if None not in (ref, ref_c, mine):
+            v = mine * ref / ref_c
+            return Bracket(round(v - tol, 2), round(v + tol, 2))
+    return published_brackets()[tuple(config)]
 
 
 def check_jobs(jobs) -> list:
@@ -62,56 +78,66 @@ def check_jobs(jobs) -> list:
     return jobs
 
 
-def bisect(config, tol: float = 0.5, threads: int = 1, max_runs: int = 6) -> dict:
-    """v_th of one configuration at q1 to +-tol (recorded runs reused, each checkpointed)."""
-    from .runs import bisect_threshold
+def bisect(config, tier: str = TIER, tol: float = 0.5, threads: int = 1,
+           max_runs: int = 6) -> dict:
+    """v_th of one configuration at ``tier`` (q2 or q1) to +-tol (recorded runs reused,
+    each checkpointed)."""
+    from .runs import bisect_threshold, bisected
     check_jobs([("", config)])
-    return bisect_threshold(tuple(config), TIER, tol=tol, bracket=seed(config, tol),
+    # the reference case's q2 runs sit in the time-step study's root
+    done = bisected(config, _bracket(tier, config), tol)
+    if done is not None:
+        return done
+    return bisect_threshold(tuple(config), tier, tol=tol, bracket=seed(config, tier, tol),
                             max_runs=max_runs, threads=threads, checkpoint=True,
                             physics_version=VERSION, step=2 * tol)
 
 
-def run_campaign(jobs=JOBS, threads: int = 2, progress: bool = True) -> list:
-    """Every job in order, in this process with ``threads`` numba threads (one q1 run
-    uses two cores 1.8x better than one); all jobs are checked before the first run."""
+def run_campaign(jobs=JOBS, threads: int = 2, progress: bool = True,
+                 rungs=RUNGS) -> list:
+    """Every job at every rung, the coarser rung first for all jobs, in this process with
+    ``threads`` numba threads (one q1 run uses two cores 1.8x better than one); all jobs
+    and rungs are checked before the first run.  Returns (claim, config, tier, result)."""
     from tqdm import tqdm
     jobs = check_jobs(jobs)
+    rungs = [_check_rung(t) for t in rungs]
     out = []
-    for claim, config in tqdm(jobs, desc="2.6 mm campaign", unit="bisection",
-                              disable=not progress):
-        out.append((claim, config, bisect(config, threads=threads)))
+    todo = [(t, claim, config) for t in rungs for claim, config in jobs]
+    for tier, claim, config in tqdm(todo, desc="paper-spacing campaign", unit="bisection",
+                                    disable=not progress):
+        out.append((claim, config, tier, bisect(config, tier, threads=threads)))
     return out
 
 
-def pending_checkpoints(jobs=JOBS) -> list[Scenario]:
-    """The q1 scenarios of the campaign's configurations with a checkpoint beside their
-    (absent) record: runs started and not decided."""
+def pending_checkpoints(jobs=JOBS, rungs=RUNGS) -> list[tuple[str, Scenario]]:
+    """(tier, scenario) of the campaign's runs with a checkpoint beside their (absent)
+    record: runs started and not decided, at every rung."""
     from .tiers import tier_scenario
     out = []
-    for _, config in check_jobs(jobs):
-        root = record_path(tier_scenario(Scenario(*config, 1.0), TIER), TIER, None,
-                           VERSION).parent
-        for ck in sorted(root.glob("*.ckpt.npz")):
-            name = ck.name[:-len(".ckpt.npz")]
-            for sc in _scenarios_named(config, name):
-                out.append(sc)
+    for tier in [_check_rung(t) for t in rungs]:
+        for _, config in check_jobs(jobs):
+            root = record_path(tier_scenario(Scenario(*config, 1.0), tier), tier, None,
+                               VERSION).parent
+            for ck in sorted(root.glob("*.ckpt.npz")):
+                name = ck.name[:-len(".ckpt.npz")]
+                out.extend((tier, sc) for sc in _scenarios_named(config, name, tier))
     return out
 
 
-def _scenarios_named(config, name: str) -> list[Scenario]:
-    """The q1 scenario of ``config`` whose record file is ``name`` (.json), if any."""
+def _scenarios_named(config, name: str, tier: str) -> list[Scenario]:
+    """The ``tier`` scenario of ``config`` whose record file is ``name`` (.json), if any."""
     from .tiers import tier_scenario
     import re
     m = re.search(r"-([0-9.]+)ms_", name)
     if not m:
         return []
-    sc = tier_scenario(Scenario(*config, float(m.group(1))), TIER)
-    return [sc] if record_path(sc, TIER, None, VERSION).name == name + ".json" else []
+    sc = tier_scenario(Scenario(*config, float(m.group(1))), tier)
+    return [sc] if record_path(sc, tier, None, VERSION).name == name + ".json" else []
 
 
 def keep_unfinished_runs(jobs=JOBS) -> list[dict]:
     """``runs.keep_unfinished`` for every pending checkpoint of the campaign: what those
     runs showed, as records a session can commit before its machine goes."""
     from .runs import keep_unfinished
-    return [keep_unfinished(sc, TIER, physics_version=VERSION)
-            for sc in pending_checkpoints(jobs)]
+    return [keep_unfinished(sc, tier, physics_version=VERSION)
+            for tier, sc in pending_checkpoints(jobs)]

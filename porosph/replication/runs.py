@@ -420,6 +420,16 @@ def bisect_threshold(config, tier: str, tol: float = 0.25, root: Path | None = N
                 converged=hi - lo <= 2 * tol + 1e-9)
 
 
+def bisected(config, have: Bracket, tol: float) -> dict | None:
+    """The result :func:`bisect_threshold` would return for a bracket already bisected to
+    +-tol (two-sided, at most 2 tol wide), else None: for callers whose runs may sit in
+    another root than the one a bisection would read."""
+    if have.kind != "bracket" or have.v_frag - have.v_grow > 2 * tol + 1e-9:
+        return None
+    return dict(config=tuple(config), v_th=have.v_th, err=have.err, v_grow=have.v_grow,
+                v_frag=have.v_frag, runs=[], converged=True)
+
+
 def snapshot_run(sc: Scenario, tier: str, t_end: float = 0.3, root: Path | None = None,
                  simulate: bool = True, physics_version: int | None = None) -> Path | None:
     """HDF5 snapshots (t = 0 and ``t_end``, not stopping at fragmentation) of a scenario for
