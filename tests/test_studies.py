@@ -337,3 +337,33 @@ def test_rule_in_use_is_validated_on_the_quarter_tiers_of_every_bulk_version(tmp
     assert total["runs"] == internal["runs"] == 1
     assert (total["decided"], internal["decided"], internal["wrong"]) == (0, 1, 0)
     assert internal["fine_saved_h"] == internal["saved_h"] > 0
+
+
+def test_an_appendix_bisection_refuses_bad_input_before_any_run(monkeypatch):
+    import porosph.replication.runs as runs
+    from porosph.replication.studies import lattices
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
+    with pytest.raises(ValueError, match="lattice='fcc' is unknown"):
+        lattices.bisect_appendix("fcc")
+    with pytest.raises(ValueError, match="no mirror symmetry"):
+        lattices.bisect_appendix("hcp", "q2")
+    import porosph.replication.timestep as ts
+    monkeypatch.setattr(ts, "version_records", lambda t, v: {})
+    with pytest.raises(ValueError, match="cubic corner lattice has no two-sided threshold"):
+        lattices.bisect_appendix("hcp", "x3")
+
+
+def test_an_appendix_bisection_starts_at_the_cubic_threshold_on_its_own_lattice(monkeypatch):
+    import porosph.replication.runs as runs
+    import porosph.replication.timestep as ts
+    from porosph.replication.studies import lattices
+    from porosph.replication.published import Scenario
+    cubic = {Scenario(0.35, 0.10, 0.06, v): dict(status="ok", growth=g)
+             for v, g in ((20.62, True), (21.12, False))}
+    monkeypatch.setattr(ts, "version_records", lambda t, v: cubic)
+    got = {}
+    monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: got.update(k) or {})
+    lattices.bisect_appendix("rotated 10/20", "x3")
+    assert (got["bracket"].v_grow, got["bracket"].v_frag) == (20.37, 21.37)
+    assert (got["rotate_target"], got["rotate_projectile"]) == (10.0, 20.0)
+    assert got["physics_version"] == 5 and got["checkpoint"]

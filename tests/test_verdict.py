@@ -35,3 +35,43 @@ def test_verdicts_resting_only_on_7_8_or_10_4_mm_are_provisional():
     line2 = vd.headline(rows, 3)[1]
     assert "2 of 5 verdicts rest only on 7.8 or 10.4 mm and are provisional" in line2
     assert "1 more may still move" in line2
+
+
+def _lattice_records(brackets):
+    """Records of the reference case per appendix lattice name ('cubic' too): (grow, frag)."""
+    from porosph.replication.studies.lattices import APPENDIX_LATTICES
+    out = {}
+    for name, (g, f) in brackets.items():
+        kw = APPENDIX_LATTICES.get(name, {})
+        for v, grow in ((g, True), (f, False)):
+            if v is not None:
+                out[rp.Scenario(0.35, 0.10, 0.06, v, **kw)] = dict(status="ok", growth=grow)
+    return out
+
+
+def test_the_appendix_is_judged_by_bisected_shifts_not_by_far_outcomes(monkeypatch):
+    from porosph.replication.studies.lattices import appendix_shifts
+    # cubic 20.5 +- 0.5; hcp +0.5 +- 1.0 (paper 0 +- 0.5): agrees; 0/20 +3.0 +- 1.0
+    # (paper +0.75 +- 0.75): does not; 10/20 +1.0 +- 1.0: agrees
+    recs = _lattice_records({"cubic": (20.0, 21.0), "hcp": (20.5, 21.5),
+                             "rotated 0/20": (23.0, 24.0), "rotated 10/20": (21.0, 22.0)})
+    rows = {r["lattice"]: r for r in appendix_shifts(recs)}
+    assert [rows[k]["agree"] for k in ("hcp", "rotated 0/20", "rotated 10/20")] == \
+        [True, False, True]
+    assert (rows["hcp"]["paper_shift"], rows["rotated 0/20"]["paper_shift"]) == (0.0, 0.75)
+    monkeypatch.setattr(timestep, "version_records",
+                        lambda t, version: recs if t == "x3" else {})
+    row = vd._appendix(5)
+    assert (row["tier"], row["verdict"]) == (vd._spacing("x3"), vd.PARTLY)
+    assert "hcp +0.50 +- 1.00" in row["ours"]
+
+
+def test_appendix_outcomes_without_a_bisected_shift_leave_the_claim_undetermined(monkeypatch):
+    # every lattice grows at the paper's speeds (as at 10.4 mm): outcomes, no shift
+    recs = _lattice_records({"cubic": (20.0, 21.0), "hcp": (12.5, None),
+                             "rotated 0/20": (13.5, None), "rotated 10/20": (13.5, None)})
+    monkeypatch.setattr(timestep, "version_records",
+                        lambda t, version: recs if t == "x4" else {})
+    row = vd._appendix(3)
+    assert (row["tier"], row["verdict"]) == (vd._spacing("x4"), vd.UNDETERMINED)
+    assert row["ours"] == "hcp > 12.5, rotated 0/20 > 13.5, rotated 10/20 > 13.5"

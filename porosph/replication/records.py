@@ -161,19 +161,22 @@ def unfinished_records(tier: str, physics_version: int | None = None,
 
 
 def lattice_records(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
-                    jitter: float = 0.0) -> dict:
-    """The finished records of a configuration on one (unrotated) lattice."""
+                    jitter: float = 0.0, rotate_target: float = 0.0,
+                    rotate_projectile: float = 0.0) -> dict:
+    """The finished records of a configuration on one lattice (unrotated by default)."""
     return {s: r for s, r in recs.items()
             if s.config == config and r.get("status") == "ok"
             and s.lattice == lattice and s.anchor == anchor and s.jitter == jitter
-            and not s.rotate_target and not s.rotate_projectile}
+            and s.rotate_target == rotate_target and s.rotate_projectile == rotate_projectile}
 
 
 def lattice_bracket(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
-                    jitter: float = 0.0) -> Bracket:
-    """Our bracket of a configuration from the records of one (unrotated) lattice."""
+                    jitter: float = 0.0, rotate_target: float = 0.0,
+                    rotate_projectile: float = 0.0) -> Bracket:
+    """Our bracket of a configuration from the records of one lattice."""
     return bracket_of([(s.v, bool(r["growth"])) for s, r in
-                       lattice_records(recs, config, lattice, anchor, jitter).items()])
+                       lattice_records(recs, config, lattice, anchor, jitter, rotate_target,
+                                       rotate_projectile).items()])
 
 
 def near_threshold(recs: dict, config, anchor: str = "corner") -> dict:

@@ -11,7 +11,10 @@ Rules (fixed here, not per claim after the fact):
 * a **power law** v_th = eta R_p^sigma is *reproduced* when |sigma - sigma_paper| is
   within twice the combined uncertainty, *partly* when sigma has the paper's sign;
 * a **set of outcomes** (rows, or records of a kind) is *reproduced* at >= 80 % agreement,
-  *partly* when at least one agrees, else *not*.
+  *partly* when at least one agrees, else *not*;
+* a **set of shifts** (the appendix: each lattice's threshold minus the cubic one's, with the
+  sum of the two half-widths) is judged as a set of outcomes, a shift agreeing when our
+  interval overlaps the paper's.
 
 Thresholds come from the corner-anchored cubic lattice (the paper's); the best tier is the
 finest 3-D tier at which every configuration of the claim is bracketed on both sides.
@@ -129,6 +132,35 @@ def _paper_fits():
                 for r in csv.DictReader(f)}
 
 
+def _appendix(version) -> dict:
+    """The appendix claim: per lattice (hcp; rotated 0/20 and 10/20 deg) our threshold
+    minus the cubic corner lattice's beside the paper's, at the finest full-3-D tier where
+    all three are bisected (the lattices have no mirror symmetry: no quarter tier); else,
+    at the finest tier with a run of every lattice, our brackets as they stand."""
+    from ..replication.studies.lattices import appendix_shifts
+    from ..replication.timestep import version_records
+    claim = "lattice type and rotation do not move v_th (appendix)"
+    paper = None
+    tiers = [t for t in BEST_FIRST if rp.tier_geometry(t) == "3d"]
+    for t in tiers:
+        rows = appendix_shifts(version_records(t, version))
+        paper = paper or ", ".join(f"{r['lattice']} {r['paper_shift']:+.2f} +- "
+                                   f"{r['paper_err']:.2f}" for r in rows)
+        if all(r["agree"] is not None for r in rows):
+            return dict(claim=claim, paper=f"shift against cubic: {paper}",
+                        ours=", ".join(f"{r['lattice']} {r['shift']:+.2f} +- {r['err']:.2f}"
+                                       for r in rows), tier=_spacing(t),
+                        verdict=share_verdict(sum(r["agree"] for r in rows), len(rows)))
+    for t in tiers:
+        rows = appendix_shifts(version_records(t, version))
+        if all(r["ours"] != "no runs" for r in rows):
+            return dict(claim=claim, paper=f"shift against cubic: {paper}",
+                        ours=", ".join(f"{r['lattice']} {r['ours']}" for r in rows),
+                        tier=_spacing(t), verdict=UNDETERMINED)
+    return dict(claim=claim, paper=f"shift against cubic: {paper}", ours="-", tier="-",
+                verdict=MISSING)
+
+
 def claims(version: int | None = None) -> list[dict]:
     """The verdict table: one dict per claim (claim, paper, ours, tier, verdict)."""
     version = version or rp.PHYSICS_VERSION
@@ -195,24 +227,8 @@ def claims(version: int | None = None) -> list[dict]:
                             ours=f"{comp}/{len(recs)} growth runs", tier=_spacing(t),
                             verdict=share_verdict(comp, len(recs))))
             break
-    # 8. lattice independence (appendix)
-    app = rp.appendix_runs()
-    for t in BEST_FIRST:
-        recs = rp.load_records(t, physics_version=version)
-        got = []
-        for a in app:
-            r = recs.get(a["scenario"])
-            if r is not None and r.get("status") == "ok":
-                got.append(bool(r["growth"]) == a["growth"])
-        if len(got) == len(app):
-            out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
-                            paper=f"{len(app)} runs (hcp; rotated 0/20 and 10/20 deg)",
-                            ours=f"{sum(got)}/{len(app)} outcomes agree", tier=_spacing(t),
-                            verdict=share_verdict(sum(got), len(app))))
-            break
-    else:
-        out.append(dict(claim="lattice type and rotation do not move v_th (appendix)",
-                        paper=f"{len(app)} runs", ours="-", tier="-", verdict=MISSING))
+    # 8. lattice independence (appendix): the bisected shifts of each lattice
+    out.append(_appendix(version))
     for r in out:
         r["provisional"] = is_provisional(r)
     for r in out:  # as printed: symbols, not ASCII stand-ins

@@ -101,3 +101,81 @@ def lattice_shifts(rows) -> list[dict]:
             out.append(dict(spacing_mm=d, physics=ver, corner=cor["tier"], centred=cen["tier"],
                             shift=cen["v_th"] - cor["v_th"], err=cen["err"] + cor["err"]))
     return out
+
+
+#: the appendix's lattices beside the cubic corner one (Scenario fields), as the paper ran
+#: them on the reference case
+APPENDIX_LATTICES = {"hcp": dict(lattice="hcp"),
+                     "rotated 0/20": dict(rotate_projectile=20.0),
+                     "rotated 10/20": dict(rotate_target=10.0, rotate_projectile=20.0)}
+APPENDIX_CONFIG = (0.35, 0.10, 0.06)
+
+
+def _appendix_brackets(recs: dict) -> dict:
+    """{name: Bracket} of the cubic corner lattice ('cubic') and each appendix lattice."""
+    from ..records import lattice_bracket
+    out = {"cubic": lattice_bracket(recs, APPENDIX_CONFIG)}
+    for name, kw in APPENDIX_LATTICES.items():
+        out[name] = lattice_bracket(recs, APPENDIX_CONFIG, **kw)
+    return out
+
+
+def _check_appendix_lattice(name: str) -> str:
+    from ... import checks
+    return checks.one_of("lattice", name, APPENDIX_LATTICES)
+
+
+def bisect_appendix(name: str, tier: str = "x3", tol: float = 0.5, threads: int = 1,
+                    physics_version: int = 5, max_runs: int = 6) -> dict:
+    """v_th of the reference case on one appendix lattice, full 3-D at ``tier``, to +-tol:
+    seeded at the cubic corner lattice's threshold there +- tol (widened in steps of
+    2 tol), into the tier records, each run checkpointed."""
+    from ..runs import bisect_threshold
+    from ..published import Bracket
+    from ..timestep import version_records
+    from ..tiers import tier_geometry
+    _check_appendix_lattice(name)
+    if tier_geometry(tier) != "3d":
+        raise ValueError(f"tier={tier!r}: the appendix lattices have no mirror symmetry; "
+                         "valid: a full 3-D tier (x1 ... x4)")
+    cubic = _appendix_brackets(version_records(tier, physics_version))["cubic"]
+    if cubic.kind != "bracket":
+        raise ValueError(f"the cubic corner lattice has no two-sided threshold at "
+                         f"tier={tier!r} under v{physics_version}: bisect it first")
+    seed = Bracket(round(cubic.v_th - tol, 2), round(cubic.v_th + tol, 2))
+    return bisect_threshold(APPENDIX_CONFIG, tier, tol=tol, bracket=seed, max_runs=max_runs,
+                            threads=threads, checkpoint=True, physics_version=physics_version,
+                            step=2 * tol, **APPENDIX_LATTICES[name])
+
+
+def appendix_shifts(recs: dict | None = None, tier: str = "x3",
+                    physics_version: int = 5) -> list[dict]:
+    """Per appendix lattice: its threshold minus the cubic corner lattice's, ours (from
+    ``recs``, default the version's records at ``tier``) beside the paper's, each with the
+    sum of the two half-widths; ``agree`` when the two shift intervals overlap (None where
+    either side lacks a two-sided bracket)."""
+    from ..published import appendix_runs, bracket_of, published_brackets
+    if recs is None:
+        from ..timestep import version_records
+        recs = version_records(tier, physics_version)
+    ours = _appendix_brackets(recs)
+    runs = appendix_runs()
+    paper = {"cubic": published_brackets()[APPENDIX_CONFIG]}
+    for name, kw in APPENDIX_LATTICES.items():
+        want = dict(dict(lattice="cubic", rotate_target=0.0, rotate_projectile=0.0), **kw)
+        paper[name] = bracket_of([(a["scenario"].v, a["growth"]) for a in runs
+                                  if all(getattr(a["scenario"], k) == v
+                                         for k, v in want.items())])
+
+    def shift(b):
+        if b[name].kind != "bracket" or b["cubic"].kind != "bracket":
+            return None, None
+        return b[name].v_th - b["cubic"].v_th, b[name].err + b["cubic"].err
+
+    rows = []
+    for name in APPENDIX_LATTICES:
+        (d, e), (dp, ep) = shift(ours), shift(paper)
+        rows.append(dict(lattice=name, ours=ours[name].describe(), shift=d, err=e,
+                         paper=paper[name].describe(), paper_shift=dp, paper_err=ep,
+                         agree=None if d is None else abs(d - dp) <= e + ep + 1e-9))
+    return rows
