@@ -268,3 +268,13 @@ def test_verdict_page_systematic_range_matches_the_records():
     assert shown, "the verdict page records no systematic-range stamp"
     assert shown[-1] == json.loads(json.dumps(dict(rows=dissipation.systematic_range(),
                                                    fall=dissipation.reference_fall())))
+
+
+def test_verdict_page_paper_spacing_ladder_matches_the_records():
+    import json
+
+    from porosph.report import book
+    from porosph.replication import paper_spacing
+    shown = book.stamps(_page("verdict"), "paper_spacing_ladder")
+    assert shown, "the verdict page records no paper-spacing ladder stamp"
+    assert shown[-1] == json.loads(json.dumps(dict(rows=paper_spacing.ladder())))

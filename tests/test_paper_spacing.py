@@ -72,3 +72,13 @@ def test_the_campaign_climbs_the_coarser_rung_for_every_job_first(monkeypatch):
     ps.run_campaign(ps.JOBS[:2], progress=False)
     assert asked == [("q2", ps.JOBS[0][1]), ("q2", ps.JOBS[1][1]),
                      ("q1", ps.JOBS[0][1]), ("q1", ps.JOBS[1][1])]
+
+
+def test_the_ladder_names_each_configurations_finest_two_sided_tier(monkeypatch):
+    c = (0.35, 0.10, 0.10)
+    _brackets(monkeypatch, {("x4", c): Bracket(11.875, 12.5), ("x3", c): Bracket(10.0, 11.0),
+                            ("q2", c): Bracket(7.0, None)})
+    row, = ps.ladder([("projectile size", c)])
+    assert (row["x4"], row["q2"], row["q1"]) == ("12.19 +- 0.31", "> 7", "-")
+    assert (row["finest"], row["paper"], row["config"]) == ("x3", "8.75 +- 1.25",
+                                                            "10cm-10cm-35%")

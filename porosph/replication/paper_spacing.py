@@ -141,3 +141,25 @@ def keep_unfinished_runs(jobs=JOBS) -> list[dict]:
     from .runs import keep_unfinished
     return [keep_unfinished(sc, tier, physics_version=VERSION)
             for tier, sc in pending_checkpoints(jobs)]
+
+
+#: the tiers a configuration's ladder shows, coarsest first: full 3-D on the paper's corner
+#: lattice, then the campaign's quarter rungs on the axis-centred one
+LADDER = (*reversed(FULL_3D), *RUNGS)
+
+
+def ladder(jobs=JOBS) -> list[dict]:
+    """Per campaign configuration: its claim, our bracket under VERSION at every tier of
+    LADDER ('-' where none ran), the finest tier with a two-sided one and the paper's."""
+    pub = published_brackets()
+    rows = []
+    for claim, config in check_jobs(jobs):
+        row = dict(claim=claim, config=f"{config[1] * 100:g}cm-{config[2] * 100:g}cm-"
+                   f"{config[0] * 100:g}%")
+        finest = None
+        for t in LADDER:
+            b = _bracket(t, config)
+            row[t] = b.describe() if b.kind != "none" else "-"
+            finest = t if b.kind == "bracket" else finest
+        rows.append(dict(row, finest=finest, paper=pub[tuple(config)].describe()))
+    return rows

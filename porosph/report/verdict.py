@@ -264,8 +264,8 @@ def headline(rows: list[dict], version: int | None = None) -> list[str]:
              for k in (REPRODUCED, PARTLY, NOT, UNDETERMINED, MISSING)}
     rest = [f"{count[k]} {k}" for k in (UNDETERMINED, MISSING) if count[k]]
     line1 = (f"Of the paper's {n} claims, {count[REPRODUCED]} are reproduced, "
-             f"{count[PARTLY]} partly and {count[NOT]} not"
-             + (f" ({', '.join(rest)})" if rest else "") + f" by porosph (physics v{version}).")
+             f"{count[PARTLY]} partly and {count[NOT]} not by porosph (physics v{version})"
+             + (f"; {', '.join(rest)}" if rest else "") + ".")
     by_tier = {}
     for r in rows:
         t = _tier_of(r)
