@@ -367,3 +367,36 @@ def test_an_appendix_bisection_starts_at_the_cubic_threshold_on_its_own_lattice(
     assert (got["bracket"].v_grow, got["bracket"].v_frag) == (20.37, 21.37)
     assert (got["rotate_target"], got["rotate_projectile"]) == (10.0, 20.0)
     assert got["physics_version"] == 5 and got["checkpoint"]
+
+
+def test_the_v5_ladder_reads_quarter_tiers_on_their_lattice_with_the_studys_runs(monkeypatch):
+    """ladder_series: a quarter tier is read on the axis-centred lattice it runs, from the
+    version's records with the time-step study's runs of the same numerics."""
+    from porosph import replication as rp
+    from porosph.replication import timestep
+    from porosph.report import plotting as pl
+
+    def rec(sc, grow):
+        return dict(status="ok", growth=grow, m1=1.0, m_t=1.0, E_diss=0.0, E_init=1.0,
+                    scenario=dict(phi=sc.phi, R_t=sc.R_t, R_p=sc.R_p, v=sc.v))
+    runs = {"q2": [(13.9, True), (14.4, False)], "x3": [(20.62, True), (21.12, False)]}
+    table = {}
+    for t, vs in runs.items():
+        anchor = "centred" if t == "q2" else "corner"
+        table[t] = {s: rec(s, g) for s, g in
+                    ((rp.Scenario(0.35, 0.10, 0.06, v, anchor=anchor), g) for v, g in vs)}
+    asked = []
+    monkeypatch.setattr(timestep, "version_records",
+                        lambda t, v: asked.append((t, v)) or table.get(t, {}))
+    got = {s["tier"]: s for s in rp.ladder_series(
+        lambda c: (c["phi"], c["R_t_cm"], c["R_p_cm"]) == (0.35, 10.0, 6.0), version=5)}
+    assert set(got) == {"q2", "x3"} and {v for _, v in asked} == {5}
+    c, = got["q2"]["configs"]
+    assert (c["ours_v_grow"], c["ours_v_frag"], got["q2"]["runs"]) == (13.9, 14.4, 2)
+    # the quarter tier leads (finest), and a figure of the series alone draws no tier of ours
+    lead = pl.finest_3d_tiers([(t, s["configs"]) for t, s in got.items()], "R_p_cm", ("phi",))
+    assert lead == {(6.0, (0.35,)): "q2"}
+    fig = pl.thresholds_figure([dict(c, ours_v_grow=30.0)], series=list(got.values()),
+                               ours=False)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert not any(lab.startswith("porosph ") and "mm" not in lab for lab in labels)

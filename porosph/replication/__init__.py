@@ -22,7 +22,7 @@ from .ci import (baseline_name, budgeted_subset, ci_check, decision_of,  # noqa:
 from .comparison import (compare, format_comparison, format_side_by_side,  # noqa: F401
                          geometry_agreement, outcome_agreement, power_law_fit,
                          config_series, fit_table, near_threshold_series, row_series,
-                         tier_series, version_summary)
+                         tier_series, ladder_series, version_summary)
 from .convergence import extrapolate_threshold  # noqa: F401
 from .published import (PUBLISHED, Bracket, Scenario, bracket_of,  # noqa: F401
                         appendix_runs, bracketing_scenarios, distinct_scenarios,

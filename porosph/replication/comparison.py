@@ -34,6 +34,15 @@ def power_law_fit(x, y, yerr=None):
                 sigma_err=float(err[1]), n=int(len(x)))
 
 
+def _records(tier: str, root: Path | None, version: int) -> dict:
+    """A version's records at a tier: ``root``'s, or by default the tier records with the
+    time-step study's runs of the same numerics (timestep.version_records)."""
+    if root is not None:
+        return load_records(tier, root, version)
+    from .timestep import version_records
+    return version_records(tier, version)
+
+
 def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
             physics_version: int | None = None) -> dict:
     """Per-row agreement, per-configuration thresholds and refitted power laws.
@@ -43,7 +52,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     tier = tier_name(tier)
     rows = published_runs()
     physics_version = tier_version(tier, physics_version)  # reading: any version's records
-    recs = load_records(tier, root, physics_version)
+    recs = _records(tier, root, physics_version)
     pub_b = published_brackets(rows)
     row_out = []
     for r in rows:
@@ -337,10 +346,21 @@ def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
                  and (c["ours_v_grow"] is not None or c["ours_v_frag"] is not None)]
         if confs:
             seen |= {_config_key(c) for c in confs}
-            recs = load_records(t, root, v)
-            runs = sum(len(lattice_records(recs, _config_key(c))) for c in confs)
+            recs = _records(t, root, v)
+            anchor = tier_scenario(Scenario(0.35, 0.10, 0.06, 1.0), t).anchor
+            runs = sum(len(lattice_records(recs, _config_key(c), anchor=anchor))
+                       for c in confs)
             out.append(_series(t, v, configs=confs, runs=runs))
     return out
+
+
+def ladder_series(select, version: int | None = None) -> list[dict]:
+    """:func:`tier_series` of one frozen version (default the newest) over the spacings of
+    the paper-spacing campaign (paper_spacing.LADDER: 10.4 and 7.8 mm full 3-D, 5.2 and
+    2.6 mm quarter symmetry): where a claim's configurations stand at the paper's spacing."""
+    from ..physics import FROZEN
+    from .paper_spacing import LADDER
+    return tier_series(select, tiers=LADDER, versions=(version or max(FROZEN),))
 
 
 def near_threshold_series(configs, tiers=SERIES_TIERS, exclude: str | None = None,
@@ -351,7 +371,7 @@ def near_threshold_series(configs, tiers=SERIES_TIERS, exclude: str | None = Non
     runs of it (as :func:`tier_series`)."""
     out = []
     for t, v, seen in _tier_versions(tiers, exclude, versions):
-        recs = load_records(t, root, v)
+        recs = _records(t, root, v)
         pairs = []
         for key in (_config_key(c) for c in configs):
             p = near_threshold(recs, key) if key not in seen else None
@@ -374,7 +394,7 @@ def config_series(configs, tiers=SERIES_TIERS, exclude: str | None = None, versi
     from .records import record_row
     out = []
     for t, v, seen in _tier_versions(tiers, exclude, versions):
-        recs = load_records(t, root, v)
+        recs = _records(t, root, v)
         rows = []
         for c in map(tuple, configs):
             mine = lattice_records(recs, c) if c not in seen else {}

@@ -58,12 +58,13 @@ def group_label(field: str, value) -> str:
 
 #: marker of each finer tier's series in the threshold figures (the ci tier keeps the
 #: paper's marker of its group, open)
-TIER_MARKERS = {"x4": "o", "x3": "v", "x2": "D", "x1.5": "P", "x1": "*", "a1": "X"}
+TIER_MARKERS = {"x4": "o", "x3": "v", "x2": "D", "x1.5": "P", "x1": "*", "a1": "X",
+                "q4": "8", "q3": "<", "q2": "d", "q1.5": "p", "q1": "h"}
 
 
 #: what a threshold figure's marker sizes mean (for its caption)
-LEAD_NOTE = ("large markers: each configuration at its finest 3-D spacing; small and light: "
-             "its coarser tiers")
+LEAD_NOTE = ("large markers: each configuration at its finest 3-D spacing (full or quarter "
+             "symmetry); small and light: its coarser tiers")
 
 
 def _has_ours(c) -> bool:
@@ -71,12 +72,13 @@ def _has_ours(c) -> bool:
 
 
 def finest_3d_tiers(tiers_configs, x, groups) -> dict:
-    """{(x value, group key): tier} of the finest 3-D tier that has a threshold (two- or
-    one-sided) of each configuration among (tier, compare() configurations) pairs."""
+    """{(x value, group key): tier} of the finest 3-D tier (full or quarter symmetry) that
+    has a threshold (two- or one-sided) of each configuration among (tier, compare()
+    configurations) pairs; at equal spacing the first listed."""
     from ..replication.tiers import TIERS, tier_geometry
     lead = {}
     for t, confs in tiers_configs:
-        if tier_geometry(t) != "3d":
+        if tier_geometry(t) == "axisym":
             continue
         for c in confs:
             k = (c[x], tuple(c[g] for g in groups))
@@ -86,7 +88,8 @@ def finest_3d_tiers(tiers_configs, x, groups) -> dict:
 
 
 def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None,
-                      xlabel=None, offset=0.08, series=(), tier_label=None, styles=None):
+                      xlabel=None, offset=0.08, series=(), tier_label=None, styles=None,
+                      ours=True):
     """Threshold velocities against ``x`` for the configurations of :func:`compare`: the
     published bracket (filled, the paper's marker of each group) beside ours (open, shifted
     by ``offset`` in x).  ``series`` (replication.tier_series): ours at further tiers, one
@@ -94,9 +97,13 @@ def thresholds_figure(configs, x="R_p_cm", groups=("phi",), select=None, ax=None
     configuration leads with its finest 3-D tier (large, full colour); its other tiers
     (and the fast mode's, where given) are drawn small and light.  ``tier_label``: the tier of ``configs``
     (legend, below the axes); ``styles``: {group key: (colour, marker)} where the paper's
-    figure fixes them."""
+    figure fixes them; ``ours=False``: the paper's brackets of ``configs`` only (a figure of
+    ``series`` alone, e.g. one version's ladder)."""
     fig, ax = _axes(ax, figsize=(8, 5.2))
     rows = [c for c in configs if select is None or select(c)]
+    if not ours:
+        rows = [dict(c, ours_v_grow=None, ours_v_frag=None) for c in rows]
+        tier_label = None
     # descending, so that phi = 35, 25, 15 % get black squares, red triangles, blue circles
     # as in the paper
     keys = sorted({tuple(c[g] for g in groups) for c in rows}, reverse=True)
