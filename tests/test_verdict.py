@@ -75,3 +75,13 @@ def test_appendix_outcomes_without_a_bisected_shift_leave_the_claim_undetermined
     row = vd._appendix(3)
     assert (row["tier"], row["verdict"]) == (vd._spacing("x4"), vd.UNDETERMINED)
     assert row["ours"] == "hcp > 12.5, rotated 0/20 > 13.5, rotated 10/20 > 13.5"
+
+
+def test_a_quarter_tiers_twin_of_a_table_row_counts_as_that_row(monkeypatch):
+    row = rp.Scenario(0.45, 0.10, 0.06, 2.5)
+    twin = rp.tier_scenario(row, "q1.5")
+    assert twin.anchor == "centred"
+    monkeypatch.setattr(timestep, "version_records",
+                        lambda t, version: {twin: dict(status="ok", growth=True)})
+    assert row in vd._tier_records("q1.5", 5) and twin not in vd._tier_records("q1.5", 5)
+    assert row not in vd._tier_records("x3", 5)  # a full tier keeps the lattice it ran

@@ -45,6 +45,18 @@ def _brackets(configs, tier, version):
     return [rp.lattice_bracket(recs, c, anchor=anchor) for c in configs]
 
 
+def _tier_records(tier, version) -> dict:
+    """A version's records at a tier (timestep.version_records) keyed by the paper's
+    scenario: a quarter tier's axis-centred twin of a table row counts as that row."""
+    from ..replication.timestep import version_records
+    recs = version_records(tier, version)
+    if rp.tier_geometry(tier) != "quarter":
+        return recs
+    from dataclasses import replace
+    return {replace(s, anchor="corner") if s.anchor == "centred" else s: r
+            for s, r in recs.items()}
+
+
 def best_common_tier(configs, version=None, tiers=BEST_FIRST):
     """The finest tier at which every configuration has a two-sided bracket, with the
     brackets; (None, None) when no tier has them all."""
@@ -201,8 +213,8 @@ def claims(version: int | None = None) -> list[dict]:
     drop = [r for r in rp.published_runs() if r["scenario"].phi >= 0.39 and not r["growth"]]
     scen = list(dict.fromkeys(r["scenario"] for r in drop))
     for t in BEST_FIRST:
-        recs = rp.load_records(t, physics_version=version)
-        have = [s for s in scen if s in recs and recs[s].get("status") == "ok"]
+        recs = _tier_records(t, version)
+        have = [s for s in scen if recs.get(s, {}).get("status") == "ok"]
         if len(have) == len(scen):
             agree = sum(not recs[s]["growth"] for s in have)
             out.append(dict(claim="growth lost at phi >= 39 % (the drop at ~37 %)",
@@ -217,7 +229,7 @@ def claims(version: int | None = None) -> list[dict]:
     # 7. compaction of the largest body after growth
     table = {r["scenario"] for r in rp.published_runs()}
     for t in BEST_FIRST:
-        recs = {s: r for s, r in rp.load_records(t, physics_version=version).items()
+        recs = {s: r for s, r in _tier_records(t, version).items()
                 if s in table and r.get("status") == "ok" and r["growth"]
                 and r.get("phi_largest") is not None}
         if len(recs) >= 10:
