@@ -104,3 +104,12 @@ def test_study_command_refuses_bad_options_before_any_run(monkeypatch, capsys):
                         lambda: [dict(name="10cm-6cm-35%-12.25m/s")])
     assert cli.main(["study", "paper-spacing", "--keep-unfinished"]) == 0
     assert "kept 1 unfinished run(s): 10cm-6cm-35%-12.25m/s" in capsys.readouterr().out
+
+
+def test_the_paper_spacing_study_prints_each_rungs_result(monkeypatch, capsys):
+    from porosph import cli
+    from porosph.replication import paper_spacing
+    monkeypatch.setattr(paper_spacing, "run_campaign", lambda threads=2: [
+        ("projectile size", (0.35, 0.10, 0.10), "q2", dict(v_th=7.12, err=0.5))])
+    assert cli.main(["study", "paper-spacing", "--threads", "1"]) == 0
+    assert "projectile size (0.35, 0.1, 0.1) q2: v_th 7.12 +- 0.5" in capsys.readouterr().out
