@@ -85,3 +85,14 @@ def test_a_quarter_tiers_twin_of_a_table_row_counts_as_that_row(monkeypatch):
                         lambda t, version: {twin: dict(status="ok", growth=True)})
     assert row in vd._tier_records("q1.5", 5) and twin not in vd._tier_records("q1.5", 5)
     assert row not in vd._tier_records("x3", 5)  # a full tier keeps the lattice it ran
+
+
+def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
+    from porosph.report.findings import fidelity_box
+    f = dict(reference=[], av_share=None, drop=None, centred_shift=None,
+             dissipation=[dict(family="10cm-6cm-15%", frozen="9.78 +- 0.5", to_paper=-3.03,
+                               variants=[]),
+                          dict(family="x", frozen="5 +- 0.5", to_paper=1.25, variants=[])])
+    box = fidelity_box(f)
+    assert "9.78 ± 0.5 m/s, 3.03 above the paper's" in box
+    assert "1.25 below the paper's" in box

@@ -71,7 +71,8 @@ def fidelity_box(f: dict) -> str:
     for ds in f.get("dissipation", []):
         moved = "; ".join(f"{v['variant']} {v['dv_th']:+.2f}" for v in ds["variants"])
         out.append(f"At 7.8 mm under v5, {ds['family']} has v_th {_pm(ds['frozen'])} m/s, "
-                   f"{ds['to_paper']:+.2f} from the paper's; the study's variants "
+                   f"{abs(ds['to_paper']):.2f} {'below' if ds['to_paper'] > 0 else 'above'}"
+                   " the paper's; the study's variants "
                    "move it by " + (moved + " m/s" if moved else
                                     "— (no variant bisected yet)") + ".")
     if f.get("dissipation"):
