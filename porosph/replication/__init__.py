@@ -36,4 +36,5 @@ from .records import (baselines_root, data_root, lattice_bracket, lattice_record
 from .runs import (bisect_threshold, keep_unfinished, run_scenario, scene_of,  # noqa: F401
                    snapshot_run, sweep)
 from .tiers import (GEOMETRIES, PAPER_SPACING_MM, TIER_ALIASES, TIERS, tier_for,  # noqa: F401
-                    tier_geometry, tier_name, tier_scenario, tier_spacing)
+                    tier_anchor, tier_geometry, tier_name, tier_scenario,
+                    tier_spacing)

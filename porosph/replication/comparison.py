@@ -13,7 +13,7 @@ import numpy as np
 from .. import io
 from ..physics import PHYSICS_VERSION, runs_in
 from .tiers import (PAPER_SPACING_MM, TIERS, tier_geometry, tier_name, tier_spacing,
-                    tier_version, tier_scenario)
+                    tier_version, tier_scenario, tier_anchor)
 from .published import PUBLISHED, Scenario, published_brackets, published_runs
 from .records import lattice_bracket, lattice_records, load_records, near_threshold
 
@@ -73,7 +73,7 @@ def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,
     conf_out = []
     for c, pb in pub_b.items():
         # table rows and extra (bisection) runs of the configuration, paper's lattice
-        ob = lattice_bracket(recs, c, anchor=tier_scenario(Scenario(*c, 1.0), tier).anchor)
+        ob = lattice_bracket(recs, c, anchor=tier_anchor(tier))
         inside = None
         delta = None
         if pb.v_th is not None and ob.v_th is not None:
@@ -347,8 +347,7 @@ def tier_series(select, tiers=SERIES_TIERS, exclude: str | None = None,
         if confs:
             seen |= {_config_key(c) for c in confs}
             recs = _records(t, root, v)
-            anchor = tier_scenario(Scenario(0.35, 0.10, 0.06, 1.0), t).anchor
-            runs = sum(len(lattice_records(recs, _config_key(c), anchor=anchor))
+            runs = sum(len(lattice_records(recs, _config_key(c), anchor=tier_anchor(t)))
                        for c in confs)
             out.append(_series(t, v, configs=confs, runs=runs))
     return out

@@ -36,9 +36,9 @@ REFERENCE = JOBS[0][1]
 def _bracket(tier: str, config) -> Bracket:
     """Our bracket of a configuration at a tier under VERSION (quarter tiers: the
     axis-centred lattice they run; full-3-D tiers: the paper's corner lattice)."""
+    from .tiers import tier_anchor
     from .timestep import version_records
-    anchor = "centred" if tier.startswith("q") else "corner"
-    return lattice_bracket(version_records(tier, VERSION), config, anchor=anchor)
+    return lattice_bracket(version_records(tier, VERSION), config, anchor=tier_anchor(tier))
 
 
 def _check_rung(tier: str) -> str:

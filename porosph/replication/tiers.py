@@ -36,6 +36,12 @@ def tier_geometry(tier: str) -> str:
     return {v: k for k, v in GEOMETRIES.items()}[tier_name(tier)[0]]
 
 
+def tier_anchor(tier: str) -> str:
+    """The lattice anchor a tier's thresholds are read on: a quarter tier's axis-centred
+    lattice (the only one it runs), else the paper's corner lattice."""
+    return "centred" if tier_geometry(tier) == "quarter" else "corner"
+
+
 def tier_for(tier: str, geometry: str | None = None) -> str:
     """The tier of the same spacing in another geometry ('x4', 'axisym' -> 'a4')."""
     t = tier_name(tier)

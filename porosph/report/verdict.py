@@ -41,8 +41,7 @@ def _brackets(configs, tier, version):
     them."""
     from ..replication.timestep import version_records
     recs = version_records(tier, physics.PHYSICS_VERSION if version is None else version)
-    anchor = "centred" if rp.tier_geometry(tier) == "quarter" else "corner"
-    return [rp.lattice_bracket(recs, c, anchor=anchor) for c in configs]
+    return [rp.lattice_bracket(recs, c, anchor=rp.tier_anchor(tier)) for c in configs]
 
 
 def _tier_records(tier, version) -> dict:
@@ -152,19 +151,17 @@ def _appendix(version) -> dict:
     from ..replication.studies.lattices import appendix_shifts
     from ..replication.timestep import version_records
     claim = "lattice type and rotation do not move v_th (appendix)"
-    paper = None
-    tiers = [t for t in BEST_FIRST if rp.tier_geometry(t) == "3d"]
-    for t in tiers:
-        rows = appendix_shifts(version_records(t, version))
-        paper = paper or ", ".join(f"{r['lattice']} {r['paper_shift']:+.2f} +- "
-                                   f"{r['paper_err']:.2f}" for r in rows)
+    by_tier = {t: appendix_shifts(version_records(t, version))
+               for t in BEST_FIRST if rp.tier_geometry(t) == "3d"}
+    paper = ", ".join(f"{r['lattice']} {r['paper_shift']:+.2f} +- {r['paper_err']:.2f}"
+                      for r in next(iter(by_tier.values())))
+    for t, rows in by_tier.items():
         if all(r["agree"] is not None for r in rows):
             return dict(claim=claim, paper=f"shift against cubic: {paper}",
                         ours=", ".join(f"{r['lattice']} {r['shift']:+.2f} +- {r['err']:.2f}"
                                        for r in rows), tier=_spacing(t),
                         verdict=share_verdict(sum(r["agree"] for r in rows), len(rows)))
-    for t in tiers:
-        rows = appendix_shifts(version_records(t, version))
+    for t, rows in by_tier.items():
         if all(r["ours"] != "no runs" for r in rows):
             return dict(claim=claim, paper=f"shift against cubic: {paper}",
                         ours=", ".join(f"{r['lattice']} {r['ours']}" for r in rows),

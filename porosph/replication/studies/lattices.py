@@ -167,14 +167,14 @@ def appendix_shifts(recs: dict | None = None, tier: str = "x3",
                                   if all(getattr(a["scenario"], k) == v
                                          for k, v in want.items())])
 
-    def shift(b):
+    def shift(b, name):
         if b[name].kind != "bracket" or b["cubic"].kind != "bracket":
             return None, None
         return b[name].v_th - b["cubic"].v_th, b[name].err + b["cubic"].err
 
     rows = []
     for name in APPENDIX_LATTICES:
-        (d, e), (dp, ep) = shift(ours), shift(paper)
+        (d, e), (dp, ep) = shift(ours, name), shift(paper, name)
         rows.append(dict(lattice=name, ours=ours[name].describe(), shift=d, err=e,
                          paper=paper[name].describe(), paper_shift=dp, paper_err=ep,
                          agree=None if d is None else abs(d - dp) <= e + ep + 1e-9))
