@@ -13,8 +13,8 @@ def test_a_configuration_outside_the_campaign_is_refused_before_any_run(monkeypa
 
 
 def _brackets(monkeypatch, table):
-    monkeypatch.setattr(ps, "_bracket", lambda t, c: table.get((t, tuple(c)),
-                                                               Bracket(None, None)))
+    monkeypatch.setattr(ps, "_bracket", lambda t, c, recs=None: table.get(
+        (t, tuple(c)), Bracket(None, None)))
 
 
 def test_seed_prefers_the_configurations_own_runs(monkeypatch):

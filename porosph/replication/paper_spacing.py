@@ -33,12 +33,14 @@ JOBS = (("reference case", (0.35, 0.10, 0.06)), ("projectile size", (0.35, 0.10,
 REFERENCE = JOBS[0][1]
 
 
-def _bracket(tier: str, config) -> Bracket:
+def _bracket(tier: str, config, recs: dict | None = None) -> Bracket:
     """Our bracket of a configuration at a tier under VERSION (quarter tiers: the
-    axis-centred lattice they run; full-3-D tiers: the paper's corner lattice)."""
+    axis-centred lattice they run; full-3-D tiers: the paper's corner lattice), from
+    ``recs`` (default: the version's records there)."""
     from .tiers import tier_anchor
     from .timestep import version_records
-    return lattice_bracket(version_records(tier, VERSION), config, anchor=tier_anchor(tier))
+    recs = version_records(tier, VERSION) if recs is None else recs
+    return lattice_bracket(recs, config, anchor=tier_anchor(tier))
 
 
 def _check_rung(tier: str) -> str:
@@ -151,14 +153,16 @@ LADDER = (*reversed(FULL_3D), *RUNGS)
 def ladder(jobs=JOBS) -> list[dict]:
     """Per campaign configuration: its claim, our bracket under VERSION at every tier of
     LADDER ('-' where none ran), the finest tier with a two-sided one and the paper's."""
+    from .timestep import version_records
     pub = published_brackets()
+    recs = {t: version_records(t, VERSION) for t in LADDER}  # each tier read once
     rows = []
     for claim, config in check_jobs(jobs):
         row = dict(claim=claim, config=f"{config[1] * 100:g}cm-{config[2] * 100:g}cm-"
                    f"{config[0] * 100:g}%")
         finest = None
         for t in LADDER:
-            b = _bracket(t, config)
+            b = _bracket(t, config, recs[t])
             row[t] = b.describe() if b.kind != "none" else "-"
             finest = t if b.kind == "bracket" else finest
         rows.append(dict(row, finest=finest, paper=pub[tuple(config)].describe()))
