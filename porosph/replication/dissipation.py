@@ -28,6 +28,7 @@ from __future__ import annotations
 from .published import Bracket, Scenario, bracket_of
 from .records import (lattice_bracket, lattice_records, load_records, near_threshold,
                       study_root)
+from .tiers import tier_anchor
 
 BASE_VERSION = 5
 TIER = "x3"
@@ -78,17 +79,11 @@ def records(variant: str | None, tier: str = TIER) -> dict:
     return load_records(tier, variant_root(variant), BASE_VERSION)
 
 
-def _anchor(tier: str) -> str:
-    """The lattice anchor a tier runs (axis-centred on quarter tiers, else the corner)."""
-    from .tiers import tier_scenario
-    return tier_scenario(DROP_SCENES[0], tier).anchor
-
-
 def family_bracket(family: str, variant: str | None, tier: str = TIER) -> Bracket:
     """A family's bracket under a variant at a tier (its own lattice: corner, or centred
     on a quarter tier)."""
     runs = lattice_records(records(variant, tier), FAMILIES[check_family(family)],
-                           anchor=_anchor(tier))
+                           anchor=tier_anchor(tier))
     return bracket_of([(s.v, bool(r["growth"])) for s, r in runs.items()])
 
 
@@ -142,7 +137,7 @@ def table(variants=tuple(VARIANTS), tier: str = TIER) -> list[dict]:
     other than the study's, only the families some variant has runs of."""
     import numpy as np
     rows = []
-    anchor = _anchor(tier)
+    anchor = tier_anchor(tier)
     by_variant = {v: records(v, tier) for v in (None, *variants)}  # each read once
     for fam, config in FAMILIES.items():
         mine, f0 = [], Bracket(None, None)  # the frozen bracket, first of the loop
