@@ -4,7 +4,8 @@ candidate runs in one process so that both see the same machine; the least of th
 counts.  Only ratios measured in one run compare (machines differ by 2-3x).
 
     python benchmarks/speed_candidates.py [--tier x2] [--steps 60] [--repeats 3]
-        [--threads 2] [--out data/benchmarks/speed_candidates.json]
+        [--threads 2] [--candidates skin_0.05 skin_0.2]
+        [--out data/benchmarks/speed_candidates.json]
 """
 from __future__ import annotations
 
@@ -39,11 +40,13 @@ def main():
     ap.add_argument("--steps", type=int, default=60)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--candidates", nargs="+", default=list(sc.CANDIDATES),
+                    help="candidates timed beside the frozen setting (default: all)")
     ap.add_argument("--label", default="")
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args()
     numba.set_num_threads(a.threads)
-    runs = {"frozen": {}, **sc.CANDIDATES}
+    runs = {"frozen": {}, **{sc.check_candidate(k): sc.CANDIDATES[k] for k in a.candidates}}
     ms = {k: [] for k in runs}
     for _ in range(a.repeats):
         for name, over in runs.items():

@@ -40,3 +40,31 @@ def test_table_flags_a_changed_outcome(monkeypatch):
     assert row["same_outcome"] is False and row["outcome"] == "fragmentation"
     assert row["m1_frozen"] == 1.2 and row["m1"] == 0.9
     assert row["ms_frozen"] == pytest.approx(20.0) and row["ms"] == pytest.approx(1500 / 90)
+
+
+def _bench(**ratios):
+    return [dict(candidate=k, ratio=v) for k, v in ratios.items()]
+
+
+def test_a_candidate_that_is_not_faster_is_rejected_before_its_error_runs(monkeypatch):
+    monkeypatch.setattr(sc, "table", lambda name, tier=sc.TIER: [])
+    monkeypatch.setattr(sc, "scene_set", lambda tier=sc.TIER: [None] * 4)
+    # the latest timing of the candidate counts
+    d = sc.decision("skin_0.2", bench=_bench(frozen=1.0) + [
+        dict(candidate="skin_0.2", ratio=0.95), dict(candidate="skin_0.2", ratio=1.09)])
+    assert d["decision"].startswith("rejected: not faster (1.09x")
+    assert sc.decision("skin_0.05", bench=[])["decision"] == "pending: no cost measured"
+    faster = _bench(**{"skin_0.05": 0.8})
+    assert sc.decision("skin_0.05", bench=faster)["decision"] == "pending: 0 of 4 scenes run"
+
+
+def test_a_faster_candidate_is_rejected_by_a_changed_outcome_and_kept_otherwise(monkeypatch):
+    monkeypatch.setattr(sc, "scene_set", lambda tier=sc.TIER: [None] * 2)
+    rows = [dict(same_outcome=True), dict(same_outcome=False)]
+    monkeypatch.setattr(sc, "table", lambda name, tier=sc.TIER: rows)
+    bench = _bench(correction_lag=0.81)
+    assert sc.decision("correction_lag", bench=bench)["decision"] == \
+        "rejected: 1 of 2 outcomes change"
+    rows[1] = dict(same_outcome=True)
+    d = sc.decision("correction_lag", bench=bench)
+    assert d["decision"].startswith("keeps every outcome") and d["outcomes_changed"] == 0

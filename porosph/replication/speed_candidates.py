@@ -85,3 +85,34 @@ def table(name: str, tier: str = TIER) -> list[dict]:
             steps=r["steps"], ms_frozen=1e3 * ref["wall_s"] / ref["steps"],
             ms=1e3 * r["wall_s"] / r["steps"]))
     return rows
+
+
+def cost_ratio(name: str, bench: list[dict] | None = None) -> float | None:
+    """The candidate's ms/step over the frozen setting's in the latest benchmark run that
+    timed it (benchmarks/speed_candidates.py; only ratios from one run compare), or None."""
+    from .studies.data import benchmark_rows
+    rows = benchmark_rows("speed_candidates", drop=()) if bench is None else bench
+    timed = [r for r in rows or [] if r["candidate"] == check_candidate(name)]
+    return float(timed[-1]["ratio"]) if timed else None
+
+
+def decision(name: str, tier: str = TIER, bench: list[dict] | None = None) -> dict:
+    """Kept or rejected, and why: a candidate that is not faster per step is rejected
+    without its error runs; one that changes any scene's outcome is rejected; one that keeps
+    every outcome of :func:`scene_set` still needs its bisected thresholds (< 0.25 m/s)."""
+    ratio = cost_ratio(name, bench)
+    rows = table(name, tier)
+    n_set = len(scene_set(tier))
+    changed = sum(not r["same_outcome"] for r in rows)
+    if ratio is None:
+        state = "pending: no cost measured"
+    elif ratio >= 1.0:
+        state = f"rejected: not faster ({ratio:.2f}x the frozen ms/step)"
+    elif changed:
+        state = f"rejected: {changed} of {len(rows)} outcomes change"
+    elif len(rows) < n_set:
+        state = f"pending: {len(rows)} of {n_set} scenes run"
+    else:
+        state = "keeps every outcome: bisected thresholds pending"
+    return dict(candidate=name, ms_ratio=None if ratio is None else round(ratio, 3),
+                scenes_run=len(rows), scenes=n_set, outcomes_changed=changed, decision=state)
