@@ -226,12 +226,12 @@ def _add_version(p):
 def _add_pipeline(sub):
     p = sub.add_parser("sweep", help="simulate table rows at a resolution tier (resumable)")
     p.add_argument("--tier", default="ci",
-                   help="x4|x3|x2|x1.5|x1 (3-D), a4..a0.5 (axisym) or ci|book|paper|axisym")
+                   help="x4..x1 (3-D), q4..q1 (quarter), a4..a0.5 (axisym), ci|book|paper|axisym")
     p.add_argument("--geometry", default=None,
                    help="3d | axisym: the tier of the same spacing in that geometry")
     p.add_argument("--subset", default="all",
-                   help="all | brackets | projectile_size | target_size | constant_ratio | "
-                        "porosity")
+                   help="all | brackets | drop | projectile_size | target_size | "
+                        "constant_ratio | porosity")
     p.add_argument("--workers", type=int, default=None,
                    help="runs at once (default: cores / threads)")
     p.add_argument("--threads", type=int, default=None, help="numba threads per worker")

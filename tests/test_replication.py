@@ -31,6 +31,18 @@ def test_published_brackets_match_the_paper():
                for c in b)
 
 
+def test_the_drop_subset_is_the_papers_18_rows_above_39_percent_that_do_not_grow():
+    drop = rp.select("drop")
+    growth = {r["scenario"]: r["growth"] for r in rp.published_runs()}
+    assert len(drop) == 18 and len(set(drop)) == 18
+    assert all(s.phi >= 0.39 and not growth[s] for s in drop)
+    # every such row of the tables, and nothing at 37 % or below
+    assert {s for s, g in growth.items() if s.phi >= 0.39 and not g} == set(drop)
+    assert min(s.phi for s in drop) == 0.39 and max(s.phi for s in drop) == 0.55
+    with pytest.raises(ValueError, match="subset='drops'.*drop"):
+        rp.select("drops")
+
+
 def test_tiers():
     assert rp.tier_spacing("ci") == pytest.approx(0.0104)
     assert rp.tier_spacing("x1") == pytest.approx(0.0026)

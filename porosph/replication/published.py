@@ -78,18 +78,34 @@ def bracketing_scenarios(rows=None) -> list[Scenario]:
     return list(dict.fromkeys(out))
 
 
+#: the lowest filling factor of the rows that decide the drop (Sect. 6: growth is lost above
+#: phi ~ 37 %)
+DROP_PHI = 0.39
+
+
+def drop_scenarios(rows=None) -> list[Scenario]:
+    """The rows at phi >= DROP_PHI that do not grow in the paper (the drop claim's 18)."""
+    rows = rows or published_runs()
+    return distinct_scenarios([r for r in rows
+                               if r["scenario"].phi >= DROP_PHI and not r["growth"]])
+
+
 def select(subset: str = "all") -> list[Scenario]:
     """Scenarios of a named subset: 'all' (138 distinct runs), 'brackets' (bracketing pairs),
-    or a table name (projectile_size, target_size, constant_ratio, porosity)."""
+    'drop' (:func:`drop_scenarios`) or a table name (projectile_size, target_size,
+    constant_ratio, porosity)."""
     rows = published_runs()
     if subset == "all":
         return distinct_scenarios(rows)
     if subset == "brackets":
         return bracketing_scenarios(rows)
+    if subset == "drop":
+        return drop_scenarios(rows)
     tables = {r["table"] for r in rows}
     if subset in tables:
         return distinct_scenarios([r for r in rows if r["table"] == subset])
-    raise ValueError(f"subset={subset!r} is unknown; valid: all, brackets, {sorted(tables)}")
+    raise ValueError(f"subset={subset!r} is unknown; valid: all, brackets, drop, "
+                     f"{sorted(tables)}")
 
 
 def distinct_scenarios(rows=None) -> list[Scenario]:

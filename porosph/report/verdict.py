@@ -207,8 +207,7 @@ def claims(version: int | None = None) -> list[dict]:
                       [(phi, 0.10, 0.06) for phi in (0.15, 0.2, 0.25, 0.3, 0.35)],
                       lambda c: f"{c[0]:.0%}", version))
     # 6. the drop: rows at phi >= 39 % that fragment or bounce in the paper
-    drop = [r for r in rp.published_runs() if r["scenario"].phi >= 0.39 and not r["growth"]]
-    scen = list(dict.fromkeys(r["scenario"] for r in drop))
+    scen = rp.select("drop")
     for t in BEST_FIRST:
         recs = _tier_records(t, version)
         have = [s for s in scen if recs.get(s, {}).get("status") == "ok"]
