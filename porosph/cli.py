@@ -239,10 +239,10 @@ def _add_pipeline(sub):
                    help="dask.distributed scheduler address ('local' for a LocalCluster)")
     p.add_argument("--max-wall", type=float, default=None, help="per-run wall limit [s]")
     p.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
-    p.add_argument("--rerun-failed", action="store_true",
-                   help="run again the scenarios whose record says the run failed")
-    p.add_argument("--full-length", action="store_true",
-                   help="run growth to 1 s instead of stopping once decided (validation)")
+    p.add_argument("--rerun-failed", action="store_true", help="rerun failed records' scenarios")
+    p.add_argument("--full-length", action="store_true", help="growth runs to 1 s (validation)")
+    p.add_argument("--checkpoint", action="store_true",
+                   help="keep each run's state: a killed sweep resumes mid-run (3-D, quarter)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     _add_version(p)
     p.set_defaults(func=cmd_sweep)
@@ -376,7 +376,7 @@ def cmd_sweep(args) -> int:
     recs = rp.sweep(scen, tier, root=args.root, workers=args.workers, threads=args.threads,
                     scheduler=args.scheduler, max_wall_s=args.max_wall,
                     rerun_failed=args.rerun_failed, early_stop=not args.full_length,
-                    physics_version=args.physics_version)
+                    physics_version=args.physics_version, checkpoint=args.checkpoint)
     bad = [s.name for s, r in recs.items() if r.get("status") != "ok"]
     busy = [s.name for s in scen if s not in recs]
     if busy:

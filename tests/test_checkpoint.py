@@ -221,3 +221,20 @@ def test_quarter_checkpoint_resume_is_bit_identical(tmp_path):
     assert done["energy"] == full["energy"]
     for k, v in full["history"].items():
         np.testing.assert_array_equal(done["history"][k], v, err_msg=k)
+
+
+def test_a_checkpointed_sweep_pauses_its_runs_and_the_axisymmetric_tier_runs_without(
+        tmp_path, monkeypatch):
+    """sweep(checkpoint=True) hands the flag to every 3-D run (a paused run: no record, its
+    state beside the record path, so the next sweep continues it), and drops it on the
+    axisymmetric tier, whose solver refuses checkpoints."""
+    from porosph import replication as rp
+    sc = rp.Scenario(0.35, 0.10, 0.06, 12.5)
+    recs = rp.sweep([sc], "x4", root=tmp_path, workers=1, threads=1, max_wall_s=0.5,
+                    progress=False, checkpoint=True)
+    path = rp.record_path(sc, "x4", tmp_path)
+    assert recs == {} and not path.exists() and path.with_suffix(".ckpt.npz").exists()
+    seen = []
+    monkeypatch.setattr(rp.runs, "_run_job", lambda job: seen.append((job[1], job[-1])))
+    rp.sweep([sc], "a4", root=tmp_path, workers=1, progress=False, checkpoint=True)
+    assert seen == [("a4", False)]

@@ -113,3 +113,21 @@ def test_the_paper_spacing_study_prints_each_rungs_result(monkeypatch, capsys):
         ("projectile size", (0.35, 0.10, 0.10), "q2", dict(v_th=7.12, err=0.5))])
     assert cli.main(["study", "paper-spacing", "--threads", "1"]) == 0
     assert "projectile size (0.35, 0.1, 0.1) q2: v_th 7.12 +- 0.5" in capsys.readouterr().out
+
+
+def test_sweep_runs_the_drop_rows_checkpointed_at_a_quarter_tier(monkeypatch, capsys):
+    """'porosph sweep --tier q2 --subset drop --checkpoint' asks for the paper's 18 drop rows
+    at the quarter tier with checkpoints (the issue's resumable drop campaign)."""
+    from porosph import replication as rp
+    got = {}
+
+    def fake_sweep(scen, tier, **kw):
+        got.update(scen=list(scen), tier=tier, **kw)
+        return {}
+    monkeypatch.setattr(rp, "sweep", fake_sweep)
+    main(["sweep", "--tier", "q2", "--subset", "drop", "--checkpoint",
+          "--physics-version", "5"])
+    assert got["tier"] == "q2" and got["checkpoint"] is True
+    assert got["scen"] == rp.select("drop") and got["physics_version"] == 5
+    main(["sweep", "--tier", "q2", "--subset", "drop"])
+    assert got["checkpoint"] is False

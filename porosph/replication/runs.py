@@ -208,9 +208,10 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
 
 
 def _run_job(args):
-    sc, tier, root, threads, max_wall_s, early_stop, settings, material, version = args
+    sc, tier, root, threads, max_wall_s, early_stop, settings, material, version, ck = args
     rec = run_scenario(sc, tier, root, threads, max_wall_s, early_stop=early_stop,
-                       settings=settings, material=material, physics_version=version)
+                       settings=settings, material=material, checkpoint=ck,
+                       physics_version=version)
     return sc, rec.get("status"), rec.get("growth"), rec.get("wall_s")
 
 
@@ -250,14 +251,16 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
           threads: int | None = None, scheduler: str | None = None,
           max_wall_s: float | None = None, progress: bool = True, rerun_failed: bool = False,
           early_stop: bool = True, settings: dict | None = None,
-          material: dict | None = None, physics_version: int | None = None):
+          material: dict | None = None, physics_version: int | None = None,
+          checkpoint: bool = False):
     """Run every scenario without a finished record at ``tier``; returns the records.
 
     Local: a process pool of ``workers`` (default: cores // threads) with ``threads`` numba
     threads each (default: 1 per worker when several scenarios are pending, else all
     cores, at most NUMBA_NUM_THREADS).  ``scheduler``: address of a dask.distributed
     scheduler to run the same jobs on a cluster ("local" starts a LocalCluster).
-    ``settings``, ``material``, ``physics_version``: see run_scenario."""
+    ``settings``, ``material``, ``physics_version``, ``checkpoint`` (a killed sweep resumes
+    inside the runs it was in; ignored by the axisymmetric solver): see run_scenario."""
     from tqdm import tqdm  # plain: tqdm.auto warns in notebooks without ipywidgets
 
     tier = tier_name(tier)
@@ -290,8 +293,9 @@ def sweep(scenarios, tier: str, root: Path | None = None, workers: int | None = 
         threads = 1 if len(todo) > 1 else ncores
     if workers is None:
         workers = max(1, ncores // threads)
-    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material, version)
-            for s in todo]
+    checkpoint = bool(checkpoint) and solver_class(tier_geometry(tier)).checkpointable
+    jobs = [(s, tier, root, threads, max_wall_s, early_stop, settings, material, version,
+             checkpoint) for s in todo]
     bar = tqdm(total=len(jobs), desc=f"sweep {tier}", unit="run", disable=not progress)
     try:
         if jobs and scheduler:
