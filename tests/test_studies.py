@@ -154,6 +154,31 @@ def test_quarter_step_speedup_against_the_full_step_of_the_same_run(data):
     assert rows[1]["whole_body"] == 400 and rows[1]["solver"] == "quarter"
 
 
+def test_quarter_budget_prices_each_part_of_the_step_over_the_decisive_run(data, monkeypatch):
+    """The profile's ms per part times the steps of the fragmenting run nearest 12.5 m/s
+    (not the growth run, not the farther one), against the target."""
+    import porosph.replication.records as records
+    from porosph.replication.published import Scenario
+    write(data / "benchmarks" / "quarter_step.json", dict(results=[dict(
+        tier="q1", pairs="half", threads=2, physics_version=3, ms_per_step=100.0,
+        shares={"pair loop": 0.5, "correction": 0.2}, label="a", provenance={})]))
+
+    def rec(growth, steps):
+        return dict(status="ok", growth=growth, steps=steps, t_stop=0.1)
+    recs = {Scenario(0.35, 0.10, 0.06, 12.0): rec(True, 9000),
+            Scenario(0.35, 0.10, 0.06, 12.25): rec(False, 6000),
+            Scenario(0.35, 0.10, 0.06, 14.0): rec(False, 3000),
+            Scenario(0.35, 0.10, 0.10, 12.5): rec(False, 100)}
+    monkeypatch.setattr(records, "load_records", lambda tier, root=None, physics_version=None:
+                        recs if (tier, physics_version) == ("q1", 5) else {})
+    b = studies.quarter_budget(target_min=6.0)
+    assert b["v"] == 12.25 and b["steps"] == 6000
+    assert b["wall_min"] == pytest.approx(10.0)  # 100 ms x 6000 steps
+    assert b["parts"] == {"pair loop": 5.0, "other": 3.0, "correction": 2.0}
+    assert b["ms_per_step_needed"] == pytest.approx(60.0)
+    assert studies.quarter_budget(version=3) is None  # no v3 records here
+
+
 def test_reference_wall_speedup_over_the_first_run_of_each_call(data):
     def row(tier, wall, label):
         return dict(tier=tier, solver="full 3-D" if tier[0] == "x" else "quarter",

@@ -6,7 +6,7 @@ report (book, plotting).
 """
 from .data import (  # noqa: F401
     read_data, benchmark_rows, step_profile, symmetry_speed, timestep_bins, large_n,
-    quarter_step, reference_wall)
+    quarter_step, quarter_budget, reference_wall)
 from .early_stop import (  # noqa: F401
     early_stop_rules, TOTAL_RULES, LOOSER_RULES, ENERGY_RULES, BULK_TIERS, BULK_VERSIONS,
     looser_rule_replay, rule_in_use_replay, early_stopped_counts, tier_costs, energy_drift,

@@ -162,3 +162,33 @@ def reference_wall() -> list[dict] | None:
                         ms_per_step=r["ms_per_step"], wall_s=r["wall_s"],
                         wall_min=r["wall_s"] / 60.0, speedup=base / r["wall_s"]))
     return out
+
+
+def quarter_budget(target_min: float = 6.0, version: int = 5, v: float = 12.5,
+                   config=(0.35, 0.10, 0.06)) -> dict | None:
+    """What limits the reference run at 2.6 mm in quarter symmetry: the q1 step profile
+    (half list, benchmarks/quarter_step.py; ms per step by part) times the steps of the
+    ``version`` q1 run of ``config`` that fragments nearest ``v`` (its decision), against
+    ``target_min`` minutes.  ``parts``: minutes each part costs over that run;
+    ``ms_per_step_needed``: the whole step the target allows.  None without both."""
+    from ..records import load_records
+    prof = [r for r in benchmark_rows("quarter_step") or []
+            if r["tier"] == "q1" and r["pairs"] == "half"]
+    recs = load_records("q1", physics_version=version)
+    runs = [(abs(sc.v - v), sc.v, r) for sc, r in recs.items()
+            if (sc.phi, sc.R_t, sc.R_p) == tuple(config) and r.get("status") == "ok"
+            and not r["growth"]]
+    if not prof or not runs:
+        return None
+    p = prof[-1]
+    _, v_run, rec = min(runs, key=lambda t: t[0])
+    steps = rec["steps"]
+    ms = p["ms_per_step"]
+    parts = {k: s * ms for k, s in p["shares"].items()}
+    parts["other"] = ms - sum(parts.values())
+    minutes = {k: m * steps / 6e4 for k, m in sorted(parts.items(), key=lambda kv: -kv[1])}
+    return dict(v=v_run, physics=f"v{version}", steps=steps, t_decided_s=rec["t_stop"],
+                ms_per_step=ms, threads=p["threads"],
+                profile_physics=f"v{p['physics_version']}", wall_min=ms * steps / 6e4,
+                target_min=target_min, ms_per_step_needed=target_min * 6e4 / steps,
+                parts={k: round(m, 2) for k, m in minutes.items()})
