@@ -355,6 +355,26 @@ def test_pareto_table_and_front_from_records(tmp_path):
     assert pa.start_bracket(16.0).v_grow == 12.0 and pa.start_bracket(None) is None
 
 
+def test_pareto_table_reads_a_quarter_tier_on_its_centred_lattice(tmp_path):
+    """At a quarter tier the bracket comes from the axis-centred runs it makes (a corner
+    record there, as the full solver would run, is not read)."""
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph.replication import pareto as pa
+    c = (0.35, 0.1, 0.06)
+    for v, grows, anchor in ((10.0, True, "centred"), (11.0, False, "centred"),
+                             (8.0, False, "corner")):
+        sc = rp.Scenario(*c, v, anchor=anchor)
+        io.write_json_atomic(rp.record_path(sc, "q1", tmp_path, 5),
+                             dict(status="ok", growth=grows, wall_s=100.0, updates_per_s=1e6,
+                                  n_particles=100, scenario=asdict(sc),
+                                  m1=1.5 if grows else 0.9, m_t=1.0, m_p=0.5, E_init=1.0,
+                                  E_diss=0.5))
+    (row,) = pa.table([c], ["q1"], root=tmp_path, physics_version=5)
+    assert row["v_th"] == 10.5 and row["runs"] == 2 and row["ours"] == "10.5 +- 0.5"
+
+
 def test_per_tier_means_and_the_shared_set_comparison():
     """Per-tier means are over whatever is bracketed; the shared-set comparison of
     neighbouring tiers uses only the configurations both have, so a finer tier that has

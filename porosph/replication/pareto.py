@@ -61,18 +61,21 @@ def bisect_ladder(config, tiers, tol: float = 0.5, threads: int | None = 1,
 def table(configs=CONFIGS, tiers=None, root=None,
           physics_version: int | None = None) -> list[dict]:
     """One row per (configuration, tier) with records (of ``physics_version``, default the
-    pipeline's): our bracket, its distance from the published one, and what the records of
-    that configuration cost."""
+    pipeline's; with the time-step study's runs of the same numerics, as compare reads
+    them): our bracket on the tier's lattice (quarter tiers: the axis-centred one they run),
+    its distance from the published one, and what the records of that configuration cost."""
+    from .comparison import _records
+    from .tiers import tier_anchor, tier_version
     tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
     pub = rp.published_brackets()
     rows = []
     for t in tiers:
-        recs = rp.load_records(t, root, physics_version)
+        recs = _records(t, root, tier_version(t, physics_version))
         for c in configs:
-            mine = rp.lattice_records(recs, c)
+            mine = rp.lattice_records(recs, c, anchor=tier_anchor(t))
             if not mine:
                 continue
-            b, pb = rp.lattice_bracket(mine, c), pub[c]
+            b, pb = rp.lattice_bracket(mine, c, anchor=tier_anchor(t)), pub[c]
             walls = [r["wall_s"] for r in mine.values()]
             rows.append(dict(config=config_name(c), phi=c[0], R_p_cm=c[2] * 100, tier=t,
                              geometry=rp.tier_geometry(t), spacing_mm=rp.tier_spacing(t) * 1e3,
