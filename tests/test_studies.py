@@ -425,3 +425,24 @@ def test_the_v5_ladder_reads_quarter_tiers_on_their_lattice_with_the_studys_runs
                                ours=False)
     labels = fig.axes[0].get_legend_handles_labels()[1]
     assert not any(lab.startswith("porosph ") and "mm" not in lab for lab in labels)
+
+
+def test_thresholds_by_version_read_each_versions_runs_on_the_tiers_lattice(monkeypatch):
+    """A version's bracket comes from timestep.version_records (the study's runs of its
+    numerics included) and, at a quarter tier, from the axis-centred runs; a version
+    without runs there shows a dash."""
+    import porosph.replication.timestep as ts
+    from porosph.replication.published import Scenario
+
+    def rec(growth):
+        return dict(status="ok", growth=growth)
+    c = (0.35, 0.10, 0.06)
+    recs = {("x4", 5): {Scenario(*c, 21.0): rec(True), Scenario(*c, 22.0): rec(False)},
+            ("q1", 5): {Scenario(*c, 10.0, anchor="centred"): rec(True),
+                        Scenario(*c, 11.0, anchor="centred"): rec(False),
+                        Scenario(*c, 9.0): rec(False)}}  # a corner run: not read at q1
+    monkeypatch.setattr(ts, "version_records", lambda t, v: recs.get((t, v), {}))
+    rows = {r["tier"]: r for r in studies.thresholds_by_version([c], ("x4", "q1"), (3, 5))}
+    assert rows["x4"]["v5"] == "21.5 +- 0.5" and rows["x4"]["v3"] == "—"
+    assert rows["q1"]["v5"] == "10.5 +- 0.5"
+    assert rows["q1"]["|Δv_th| v5"] == pytest.approx(1.75)

@@ -49,13 +49,17 @@ def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
                           versions=(2, 3)) -> list[dict]:
     """One row per (configuration, tier) with records of any of ``versions``: the paper's
     bracket and ours under each version ("—" where that version has no run there), and
-    |v_th - paper| where both sides are bracketed."""
+    |v_th - paper| where both sides are bracketed.  A version's records include the
+    time-step study's runs of its numerics (timestep.version_records); a quarter tier is
+    read on the axis-centred lattice it runs."""
+    from ..tiers import tier_anchor
+    from ..timestep import version_records
     pub = published_brackets()
-    recs = {(t, v): load_records(t, physics_version=v) for t in tiers for v in versions}
+    recs = {(t, v): version_records(t, v) for t in tiers for v in versions}
     rows = []
     for c in configs:
         for t in tiers:
-            b = {v: lattice_bracket(recs[t, v], c) for v in versions}
+            b = {v: lattice_bracket(recs[t, v], c, anchor=tier_anchor(t)) for v in versions}
             if all(x.kind == "none" for x in b.values()):
                 continue
             row = dict(configuration=f"{c[1] * 100:g}cm-{c[2] * 100:g}cm-{c[0]:.0%}",
