@@ -74,7 +74,8 @@ def thresholds_by_version(configs, tiers=("x4", "x3", "x2", "x1.5", "x1"),
 
 
 def paper_resolution_runs(config=(0.35, 0.10, 0.06),
-                          tiers=(("x1", 2), ("x1", 3), ("q1", 3)), root=None) -> list[dict]:
+                          tiers=(("x1", 2), ("x1", 3), ("q1", 3), ("q1", 5)),
+                          root=None) -> list[dict]:
     """Every record of ``config`` at the paper's 2.6 mm, per (tier, physics version): the
     full 3-D runs on the paper's lattice and the quarter runs of the axis-centred one, with
     the outcome, when it was decided and the wall time that cost (the headline of the
