@@ -67,11 +67,8 @@ off, idx, n = it.nlist.offsets, it.nlist.indices, it.P.n
 bounds = equations.chunk_bounds(off, threads)
 X = np.ascontiguousarray(it._D[:, :3])
 walk_ns = ns_per_entry(walk, (X, off, idx, bounds, it.h), idx.size)
-o = [np.zeros((n, 3)), np.zeros(n), np.zeros((n, 6)), np.zeros(n), np.zeros(n), np.zeros(n)]
-buf = np.zeros((threads, n, equations.BUF_WIDTH))
-st = it.settings
-pair_ns = ns_per_entry(equations.rates_half, (it._D, it._s_y, it._mu, off, idx, bounds, it.h,
-                                              it.kind, st.alpha, st.beta, buf, *o), idx.size)
+from timing import rates_half_args
+pair_ns = ns_per_entry(equations.rates_half, rates_half_args(it)[0], idx.size)
 asm = "\n".join(walk.inspect_asm().values())
 print(json.dumps(dict(n=n, entries=int(idx.size), walk_ns=walk_ns, pair_ns=pair_ns,
                       walk_gathers=len(re.findall(r"\bvgather", asm)))))

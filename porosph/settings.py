@@ -50,7 +50,11 @@ class NumericalSettings:
     kernel-gradient correction matrices C_i of one evaluation are summed in its pair loop
     and used by the next (one pair pass instead of two; C_i is then one evaluation old, and
     computed fresh at the start and after a restore without them); needs
-    gradient_correction, not balsara (a speed candidate; full 3-D solver, half list)."""
+    gradient_correction, not balsara (a speed candidate; full 3-D solver, half list);
+    pack_float32: the packed rows every neighbour reads (positions, velocities, stresses,
+    density; equations.pack_row) stored in float32, so the pair passes gather half the
+    bytes and compute in float32 where both operands are; the state and every sum stay
+    float64 (a speed candidate; 3-D and quarter CPU solvers)."""
 
     h_factor: float = 1.2
     kernel: str = "cubic"
@@ -67,6 +71,7 @@ class NumericalSettings:
     integrator: str = "kdk"
     variable_h: bool = False
     correction_lag: bool = False
+    pack_float32: bool = False
 
     def __post_init__(self):
         if self.kernel not in KERNEL_NAMES:
@@ -81,6 +86,8 @@ class NumericalSettings:
                              "pass computes the Balsara factors)")
         if not isinstance(self.variable_h, bool):
             raise ValueError(f"variable_h={self.variable_h!r} must be True or False")
+        if not isinstance(self.pack_float32, bool):
+            raise ValueError(f"pack_float32={self.pack_float32!r} must be True or False")
         if not isinstance(self.correction_lag, bool):
             raise ValueError(f"correction_lag={self.correction_lag!r} must be True or False")
         if self.correction_lag and (not self.gradient_correction or self.balsara):

@@ -14,9 +14,9 @@ TIER = "x3"
 #: NumericalSettings overrides of each candidate: the correction matrices one evaluation
 #: old (one pair pass instead of two); the neighbour-list skin halved or doubled (fewer
 #: listed pairs beyond the support against fewer rebuilds; the frozen skin is 0.1 of the
-#: support)
+#: support); the packed rows in float32 (half the bytes the pair passes gather)
 CANDIDATES = {"correction_lag": {"correction_lag": True}, "skin_0.05": {"skin": 0.05},
-              "skin_0.2": {"skin": 0.2}}
+              "skin_0.2": {"skin": 0.2}, "pack_float32": {"pack_float32": True}}
 
 
 def check_candidate(name: str) -> str:

@@ -201,7 +201,7 @@ class MirrorIntegrator(GhostIntegrator):
         self._real_row = np.empty(self.P.n, np.int64)
         real = self._image == 0
         self._real_row[self._src[real]] = np.flatnonzero(real)
-        self._Dc = np.zeros((m, equations.PACK_WIDTH))
+        self._Dc = np.zeros((m, equations.PACK_WIDTH), self._D.dtype)
         self._sc = np.zeros((m, 6))
         self._muc = np.zeros(m)
         self._csc = np.zeros(m)

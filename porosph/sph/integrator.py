@@ -179,7 +179,11 @@ class Integrator:
         self._s_p = np.zeros((n, 6))
         self._s_y = np.zeros((n, 6))
         self._mu = np.zeros(n)
-        self._D = np.zeros((n, equations.PACK_WIDTH))
+        if self.settings.pack_float32 and (self.geometry == "axisym" or self.device != "cpu"):
+            raise ValueError(f"pack_float32=True runs in the 3-D and quarter CPU solvers "
+                             f"only, not in {type(self).__name__}")
+        self._D = np.zeros((n, equations.PACK_WIDTH),
+                           np.float32 if self.settings.pack_float32 else np.float64)
         self.csig = np.zeros(n)  # longitudinal signal speed (time step)
         # kernel-gradient correction matrices (symmetric, xx yy zz xy xz yz); unused rows
         # when the correction is off
