@@ -96,3 +96,16 @@ def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
     box = fidelity_box(f)
     assert "9.78 ± 0.5 m/s, 3.03 above the paper's" in box
     assert "1.25 below the paper's" in box
+
+
+def test_the_performance_box_prices_the_quarter_run_against_its_target():
+    from porosph.report.findings import performance_box
+    p = dict(costs=[], reference_wall=[], early_stop=None, rule_in_use=None, cube=None,
+             profile=None, block_steps=None, steps={},
+             quarter_budget=dict(physics="v5", v=12.25, steps=14546, wall_min=27.4,
+                                 pair_loop_min=14.1, ms_per_step=113.0,
+                                 ms_per_step_needed=24.7))
+    box = performance_box(p)
+    assert "takes 14,546 steps to its decision (12.25 m/s): 27 min" in box
+    assert "the pair loop alone 14 min" in box and "needs 25 ms per step, not 113" in box
+    assert "6-minute" not in performance_box(dict(p, quarter_budget=None))

@@ -131,4 +131,11 @@ def performance_box(p: dict) -> str:
         out.append(f"Physics v5's smaller step costs {s5['steps'] / s3['steps']:.2f}× v3's steps "
                    f"on the {s3['scenarios']} CI collisions ({s5['steps']:,} against "
                    f"{s3['steps']:,}).")
+    b = p.get("quarter_budget")
+    if b:
+        out.append(f"Under {b['physics']} the quarter reference run at 2.6 mm takes "
+                   f"{b['steps']:,} steps to its decision ({b['v']:g} m/s): "
+                   f"{b['wall_min']:.0f} min on the measured step, the pair loop alone "
+                   f"{b['pair_loop_min']:.0f} min; a 6-minute run needs "
+                   f"{b['ms_per_step_needed']:.0f} ms per step, not {b['ms_per_step']:.0f}.")
     return _box("What we found", out)

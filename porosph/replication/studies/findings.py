@@ -184,7 +184,8 @@ def baseline_steps(version: int) -> dict | None:
 
 def performance(versions=(3, 5)) -> dict:
     """Everything the performance chapter's box states."""
-    from .data import benchmark_rows, reference_wall, step_profile, timestep_bins
+    from .data import (benchmark_rows, quarter_budget, reference_wall, step_profile,
+                       timestep_bins)
     from .early_stop import early_stop_rules, rule_in_use_replay, tier_costs
     costs = [dict(tier=r["tier"], spacing_mm=round(r["spacing_mm"], 2), runs=r["runs"],
                   wall_s_median=round(r["wall_s_median"])) for r in
@@ -197,6 +198,7 @@ def performance(versions=(3, 5)) -> dict:
     prof = [r for r in step_profile() or [] if r["tier"] == "x1" and "one-pass" in r["build"]]
     bins = timestep_bins() or []
     steps = {v: baseline_steps(v) for v in versions}
+    qb = quarter_budget()
     return dict(
         costs=costs,
         early_stop=dict(runs=rule[0]["runs"], growth_runs=rule[0]["growth_runs"],
@@ -215,4 +217,11 @@ def performance(versions=(3, 5)) -> dict:
                      rebuild=round(prof[-1]["rebuild_share"], 2),
                      ms_per_step=round(prof[-1]["ms_per_step"])) if prof else None,
         block_steps=round(max(r["gain_bound"] for r in bins), 2) if bins else None,
-        steps={str(v): s for v, s in steps.items()})
+        steps={str(v): s for v, s in steps.items()},
+        quarter_budget=dict(physics=qb["physics"], v=qb["v"], steps=qb["steps"],
+                            wall_min=round(qb["wall_min"], 1),
+                            pair_loop_min=sum(m for k, m in qb["parts"].items()
+                                              if k.startswith("pair loop")),
+                            ms_per_step=round(qb["ms_per_step"], 1),
+                            ms_per_step_needed=round(qb["ms_per_step_needed"], 1))
+        if qb else None)
