@@ -68,3 +68,24 @@ def test_a_faster_candidate_is_rejected_by_a_changed_outcome_and_kept_otherwise(
     rows[1] = dict(same_outcome=True)
     d = sc.decision("correction_lag", bench=bench)
     assert d["decision"].startswith("keeps every outcome") and d["outcomes_changed"] == 0
+
+
+def test_the_noise_floor_reruns_the_scene_set_on_a_jittered_lattice(monkeypatch):
+    """Each scene again under the frozen setting with the lattice moved by NOISE_JITTER of
+    the spacing (a run already recorded is not repeated), and the table compares each
+    jittered run with the frozen run of its unjittered scene."""
+    import porosph.replication.records as records
+    import porosph.replication.runs as runs
+    near, far = Scenario(0.25, 0.10, 0.06, 17.5), Scenario(0.25, 0.10, 0.06, 18.5)
+    ref = {near: _rec(17.5, True, 1.04), far: _rec(18.5, False, 0.99)}
+    monkeypatch.setattr(sc, "scene_set", lambda tier=sc.TIER: list(ref.items()))
+    jit = Scenario(0.25, 0.10, 0.06, 17.5, jitter=sc.NOISE_JITTER)
+    have = {jit: _rec(17.5, False, 0.95), near: _rec(17.5, True, 1.2)}  # near: not jittered
+    monkeypatch.setattr(records, "load_records", lambda *a, **k: have)
+    ran = []
+    monkeypatch.setattr(runs, "run_scenario", lambda s, tier, root, threads, **kw: ran.append(
+        (s, kw["physics_version"])) or _rec(s.v, False, 0.9))
+    sc.run_noise_floor()
+    assert ran == [(Scenario(0.25, 0.10, 0.06, 18.5, jitter=1e-6), sc.BASE_VERSION)]
+    (row,) = sc.noise_table()
+    assert row["scene"] == near.name and row["same_outcome"] is False and row["m1"] == 0.95

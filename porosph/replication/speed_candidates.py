@@ -4,7 +4,8 @@ one tier, and is kept only if no outcome changes (and, later, a bisected thresho
 less than 0.25 m/s).  Per scene: outcome, m1/m_t, decision time, steps and ms/step beside the
 frozen run's.
 
-Records: ``data/study/speed/<candidate>/<tier>/p<version>/``.
+Records: ``data/study/speed/<candidate>/<tier>/p<version>/``; the noise floor (the frozen
+setting on a lattice jittered far below the spacing) under ``speed/noise_floor``.
 """
 from __future__ import annotations
 
@@ -66,14 +67,12 @@ def _decision_time(rec):
     return rec.get("t_decided") or rec.get("t_stop")
 
 
-def table(name: str, tier: str = TIER) -> list[dict]:
-    """One row per scene with a candidate record: the frozen and the candidate's outcome,
-    m1/m_t, decision time [s], steps and ms/step."""
-    from .records import load_records
-    mine = load_records(tier, candidate_root(name), BASE_VERSION)
+def _rows(mine: dict, tier: str, key) -> list[dict]:
+    """One row per scene of :func:`scene_set` whose record ``mine[key(scene)]`` finished:
+    the frozen and the other run's outcome, m1/m_t, decision time [s], steps, ms/step."""
     rows = []
     for sc, ref in scene_set(tier):
-        r = mine.get(sc)
+        r = mine.get(key(sc))
         if r is None or r.get("status") != "ok":
             continue
         rows.append(dict(
@@ -85,6 +84,48 @@ def table(name: str, tier: str = TIER) -> list[dict]:
             steps=r["steps"], ms_frozen=1e3 * ref["wall_s"] / ref["steps"],
             ms=1e3 * r["wall_s"] / r["steps"]))
     return rows
+
+
+def table(name: str, tier: str = TIER) -> list[dict]:
+    """One row per scene with a candidate record: the frozen and the candidate's outcome,
+    m1/m_t, decision time [s], steps and ms/step."""
+    from .records import load_records
+    return _rows(load_records(tier, candidate_root(name), BASE_VERSION), tier, lambda sc: sc)
+
+
+#: the noise floor's perturbation: every lattice site moved by up to this fraction of the
+#: spacing (uniform, fixed seed) -- physically nothing, so an outcome it flips is one that
+#: no change of the numerics can be judged by
+NOISE_JITTER = 1e-6
+
+
+def _jittered(sc):
+    from dataclasses import replace
+    return replace(sc, jitter=NOISE_JITTER)
+
+
+def noise_root():
+    from .records import study_root
+    return study_root("speed/noise_floor")
+
+
+def run_noise_floor(tier: str = TIER, threads: int = 1, checkpoint: bool = True) -> list:
+    """Every scene of :func:`scene_set` again under the frozen setting, its lattice jittered
+    by NOISE_JITTER of the spacing (recorded runs reused; each run checkpoints)."""
+    from .records import load_records
+    from .runs import run_scenario
+    root = noise_root()
+    have = load_records(tier, root, BASE_VERSION)
+    return [have.get(_jittered(sc)) or run_scenario(
+                _jittered(sc), tier, root, threads, checkpoint=checkpoint,
+                physics_version=BASE_VERSION) for sc, _ in scene_set(tier)]
+
+
+def noise_table(tier: str = TIER) -> list[dict]:
+    """:func:`table`'s rows for the jittered reruns of the frozen setting: how many of the
+    scene set's outcomes a perturbation far below the physics flips."""
+    from .records import load_records
+    return _rows(load_records(tier, noise_root(), BASE_VERSION), tier, _jittered)
 
 
 def cost_ratio(name: str, bench: list[dict] | None = None) -> float | None:
