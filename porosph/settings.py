@@ -46,7 +46,7 @@ class NumericalSettings:
     h_i = h min(1, (V_i/V_0)^(1/3)) with V_i = m_i/rho_i and V_0 the particle volume of the
     start lattice, so compacted material keeps its neighbour number; pairs use the mean
     h_ij = (h_i + h_j)/2, and h never exceeds the set h, so the neighbour list stays valid
-    (a study option, full 3-D solver with the half pair list only); correction_lag: the
+    (a study option, 3-D and quarter solvers with the half pair list only); correction_lag: the
     kernel-gradient correction matrices C_i of one evaluation are summed in its pair loop
     and used by the next (one pair pass instead of two; C_i is then one evaluation old, and
     computed fresh at the start and after a restore without them); needs

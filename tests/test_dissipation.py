@@ -115,7 +115,7 @@ def test_finer_seeds_scale_the_frozen_threshold_and_a_variants(monkeypatch):
 def test_finer_refuses_full_3d_variants_before_any_run(monkeypatch):
     import porosph.replication.runs as runs
     monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
-    for v in ("heun", "variable_h", "group_code"):
+    for v in ("heun", "group_code"):
         with pytest.raises(ValueError, match=f"variant='{v}' runs in full 3-D only"):
             d.bisect_finer("10cm-6cm-25%", v)
     with pytest.raises(ValueError, match="variant='weak'"):

@@ -93,15 +93,27 @@ def test_compacted_contact_keeps_its_neighbours():
     assert abs(n_var - n_start) < abs(n_fix - n_start)
 
 
-def test_refused_outside_the_full_3d_half_list_solver():
+def test_refused_outside_the_half_list_cpu_solvers():
     q = collision(0.04, 0.02, 0.35, 10.0, 0.008, anchor="centred", geometry="quarter")
-    with pytest.raises(ValueError, match="variable_h=True runs in the full 3-D CPU solver"):
-        MirrorIntegrator(q.particles, q.spacing, ON, material=MAT)
+    with pytest.raises(ValueError, match="variable_h=True runs in the 3-D and quarter CPU"):
+        MirrorIntegrator(q.particles, q.spacing, ON, pairs="full", material=MAT)
     P = block((6, 6, 6), 0.01, 0.35)
-    with pytest.raises(ValueError, match="variable_h=True runs in the full 3-D CPU solver"):
+    with pytest.raises(ValueError, match="variable_h=True runs in the 3-D and quarter CPU"):
         Integrator(P, 0.01, ON, pairs="full", material=MAT)
     with pytest.raises(ValueError, match="variable_h=True cannot be combined with "
                                          "artificial_stress"):
         NumericalSettings(variable_h=True, artificial_stress=0.2)
     with pytest.raises(ValueError, match="variable_h=1 must be True or False"):
         NumericalSettings(variable_h=1)
+
+
+def test_the_quarter_solver_follows_the_full_one():
+    """With variable h the quarter solver gives its full-solver counterpart's state through
+    contact and compaction (each mirror image takes its particle's h), so the 5.2 mm
+    re-measures of the dissipation study can run in quarter symmetry."""
+    from collision_state import quarter_and_full
+    itf, itq, F, Q, j = quarter_and_full((0.04, 0.02, 0.35, 10.0, 0.008), ON, MAT)
+    assert itq._hv.min() < 0.999 * itq.h  # compaction shrank some h
+    assert np.abs(F.x[j] - Q.x).max() < 1e-12
+    assert np.abs(F.v[j] - Q.v).max() < 1e-10 * 10.0
+    assert np.abs(F.s[j] - Q.s).max() < 1e-9 * np.abs(F.s).max()

@@ -219,9 +219,10 @@ def reference_fall() -> dict | None:
 
 
 #: the re-measure tier of a variant that moves a family by more than 1 m/s: 5.2 mm in
-#: quarter symmetry (the variants the quarter solver runs: not heun, not variable_h)
+#: quarter symmetry (the variants the quarter solver runs: not heun, whose predictor is not
+#: mirrored, so not group_code either)
 FINER_TIER = "q2"
-QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara")
+QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara", "variable_h")
 
 
 def _check_finer_variant(variant: str | None) -> None:

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..sph import correction, equations
 from ..sph.integrator import Integrator
+from ..sph.kernels import smoothing_lengths
 from ..sph.neighbours import build_list, cell_order, max_displacement_axial, pairs_touching
 from ..sph.particles import Particles
 
@@ -206,6 +207,8 @@ class MirrorIntegrator(GhostIntegrator):
         self._muc = np.zeros(m)
         self._csc = np.zeros(m)
         self._Cc = np.zeros((m if self.settings.gradient_correction else 1, 6))
+        # per-row smoothing lengths (NumericalSettings.variable_h): each image its particle's
+        self._hvc = np.zeros(m) if self.settings.variable_h else None
         self._out = dict(acc=np.zeros((m, 3)), drho=np.zeros(m), ds=np.zeros((m, 6)),
                          dus=np.zeros(m), dua=np.zeros(m), vsig=np.zeros(m))
         if self.pairs == "half":
@@ -225,6 +228,9 @@ class MirrorIntegrator(GhostIntegrator):
         if half and self._buf.shape[0] != max(1, nb.get_num_threads()):
             self._chunk(self._Dc.shape[0])  # the thread count changed: new chunks
         self.project_state(v, rho, s)
+        if st.variable_h:  # a scalar of the particle: its images take it unchanged
+            smoothing_lengths(self.P.m, rho, self.h, self._v0, self._hv)
+            np.take(self._hv, self._src, out=self._hvc)
         pack_images(self._D, self._src, self._image, POS_SIGN, S_SIGN, self._Dc)
         # the pair loop reads S, mu and c of the rows it evaluates, the particles themselves
         np.take(self._s_y, self._src, axis=0, out=self._sc)
@@ -238,7 +244,7 @@ class MirrorIntegrator(GhostIntegrator):
         if corrected and half:
             correction.correction_half(self._Dc, offs, nbrs, self._bounds, self._reach,
                                       self.h, self.kind, self._buf, self._Cc, st.balsara,
-                                      None)
+                                      self._hvc)
         elif corrected:
             correction.correction_full(self._Dc, offs, nbrs, self.h, self.kind, real,
                                       self._Cc, st.balsara)
@@ -252,7 +258,8 @@ class MirrorIntegrator(GhostIntegrator):
                                  corrected, offs, nbrs, self._bounds, self._reach, self.h,
                                  self.kind, st.alpha, st.beta, st.av_length, self._buf,
                                  o["acc"],
-                                 o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"], None, None)
+                                 o["drho"], o["ds"], o["dus"], o["dua"], o["vsig"], self._hvc,
+                                 None)
         else:
             equations.rates(self._Dc, self._sc, self._muc, self._csc, self._Cc, corrected,
                             offs, nbrs, self.h, self.kind, st.alpha, st.beta, st.av_length,

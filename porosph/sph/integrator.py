@@ -148,11 +148,15 @@ class Integrator:
                 self.geometry != "3d" or type(self)._maybe_rebuild is not Integrator._maybe_rebuild):
             raise ValueError(f"integrator='heun' runs in the full 3-D solver only, not in "
                              f"{type(self).__name__} (its predictor is not mirrored)")
-        if (self.settings.variable_h or self.settings.correction_lag) and (
+        if self.settings.correction_lag and (
                 self.geometry != "3d" or pairs != "half" or self.device != "cpu"
                 or type(self)._maybe_rebuild is not Integrator._maybe_rebuild):
-            which = "variable_h" if self.settings.variable_h else "correction_lag"
-            raise ValueError(f"{which}=True runs in the full 3-D CPU solver with "
+            raise ValueError(f"correction_lag=True runs in the full 3-D CPU solver with "
+                             f"pairs='half' only, not in {type(self).__name__} with "
+                             f"pairs={pairs!r}")
+        if self.settings.variable_h and (self.geometry not in ("3d", "quarter")
+                                         or pairs != "half" or self.device != "cpu"):
+            raise ValueError(f"variable_h=True runs in the 3-D and quarter CPU solvers with "
                              f"pairs='half' only, not in {type(self).__name__} with "
                              f"pairs={pairs!r}")
         self.h = self.settings.h_factor * float(spacing)
