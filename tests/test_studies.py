@@ -446,3 +446,17 @@ def test_thresholds_by_version_read_each_versions_runs_on_the_tiers_lattice(monk
     assert rows["x4"]["v5"] == "21.5 +- 0.5" and rows["x4"]["v3"] == "—"
     assert rows["q1"]["v5"] == "10.5 +- 0.5"
     assert rows["q1"]["|Δv_th| v5"] == pytest.approx(1.75)
+
+
+def test_the_lattice_ladder_reads_a_versions_runs_as_the_verdict_does(monkeypatch):
+    """Without a root, each version's rungs come from timestep.version_records (the
+    time-step study's runs of its numerics included)."""
+    import porosph.replication.timestep as ts
+    from porosph.replication.published import Scenario
+    c = (0.35, 0.10, 0.06)
+    recs = {("x3", 5): {Scenario(*c, 20.62): dict(status="ok", growth=True, wall_s=3600.0),
+                        Scenario(*c, 21.12): dict(status="ok", growth=False, wall_s=0.0)}}
+    monkeypatch.setattr(ts, "version_records", lambda t, v: recs.get((t, v), {}))
+    (row,) = studies.lattice_ladder(c, tiers=("x3",), versions=(5,))
+    assert (row["lattice"], row["ours"], row["runs"]) == ("corner", "20.87 +- 0.25", 2)
+    assert row["wall_h"] == pytest.approx(1.0)

@@ -34,14 +34,17 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
     """The threshold of ``config`` per tier, lattice and physics version: the paper's
     corner-anchored lattice (full 3-D runs) and the axis-centred one (quarter tiers q<k>,
     and full 3-D runs with ``anchor="centred"``), with the paper's bracket, the run count
-    and the wall time those runs cost."""
+    and the wall time those runs cost.  Without ``root``, a version's records include the
+    time-step study's runs of its numerics (timestep.version_records)."""
     from ..tiers import tier_geometry
+    from ..timestep import version_records
     pub = published_brackets()[tuple(config)]
     rows = []
     for t in tiers:
         anchors = ("centred",) if tier_geometry(t) == "quarter" else ("corner", "centred")
         for v in versions:
-            recs = load_records(t, root, physics_version=v)
+            recs = (version_records(t, v) if root is None
+                    else load_records(t, root, physics_version=v))
             for a in anchors:
                 mine = [r for s, r in recs.items() if s.config == tuple(config)
                         and s.anchor == a and s.lattice == "cubic" and not s.jitter
