@@ -157,7 +157,7 @@ def test_quarter_step_speedup_against_the_full_step_of_the_same_run(data):
 def test_quarter_budget_prices_each_part_of_the_step_over_the_decisive_run(data, monkeypatch):
     """The profile's ms per part times the steps of the fragmenting run nearest 12.5 m/s
     (not the growth run, not the farther one), against the target."""
-    import porosph.replication.records as records
+    import porosph.replication.timestep as ts
     from porosph.replication.published import Scenario
     write(data / "benchmarks" / "quarter_step.json", dict(results=[dict(
         tier="q1", pairs="half", threads=2, physics_version=3, ms_per_step=100.0,
@@ -169,8 +169,8 @@ def test_quarter_budget_prices_each_part_of_the_step_over_the_decisive_run(data,
             Scenario(0.35, 0.10, 0.06, 12.25): rec(False, 6000),
             Scenario(0.35, 0.10, 0.06, 14.0): rec(False, 3000),
             Scenario(0.35, 0.10, 0.10, 12.5): rec(False, 100)}
-    monkeypatch.setattr(records, "load_records", lambda tier, root=None, physics_version=None:
-                        recs if (tier, physics_version) == ("q1", 5) else {})
+    monkeypatch.setattr(ts, "version_records", lambda tier, version:
+                        recs if (tier, version) == ("q1", 5) else {})
     b = studies.quarter_budget(target_min=6.0)
     assert b["v"] == 12.25 and b["steps"] == 6000
     assert b["wall_min"] == pytest.approx(10.0)  # 100 ms x 6000 steps

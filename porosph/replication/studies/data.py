@@ -171,10 +171,10 @@ def quarter_budget(target_min: float = 6.0, version: int = 5, v: float = 12.5,
     ``version`` q1 run of ``config`` that fragments nearest ``v`` (its decision), against
     ``target_min`` minutes.  ``parts``: minutes each part costs over that run;
     ``ms_per_step_needed``: the whole step the target allows.  None without both."""
-    from ..records import load_records
+    from ..timestep import version_records
     prof = [r for r in benchmark_rows("quarter_step") or []
             if r["tier"] == "q1" and r["pairs"] == "half"]
-    recs = load_records("q1", physics_version=version)
+    recs = version_records("q1", version)
     runs = [(abs(sc.v - v), sc.v, r) for sc, r in recs.items()
             if (sc.phi, sc.R_t, sc.R_p) == tuple(config) and r.get("status") == "ok"
             and not r["growth"]]
