@@ -49,10 +49,12 @@ def _bench(**ratios):
 def test_a_candidate_that_is_not_faster_is_rejected_before_its_error_runs(monkeypatch):
     monkeypatch.setattr(sc, "table", lambda name, tier=sc.TIER: [])
     monkeypatch.setattr(sc, "scene_set", lambda tier=sc.TIER: [None] * 4)
-    # the latest timing of the candidate counts
+    # every benchmark run that timed the candidate counts: mean of 0.90 and 1.02 is 0.96,
+    # above the 0.95 a candidate must reach
     d = sc.decision("skin_0.2", bench=_bench(frozen=1.0) + [
-        dict(candidate="skin_0.2", ratio=0.95), dict(candidate="skin_0.2", ratio=1.09)])
-    assert d["decision"].startswith("rejected: not faster (1.09x")
+        dict(candidate="skin_0.2", ratio=0.90), dict(candidate="skin_0.2", ratio=1.02)])
+    assert d["decision"] == ("rejected: not measurably faster (0.96x the frozen ms/step, "
+                             "mean of 2 benchmark runs)") and d["timing_runs"] == 2
     assert sc.decision("skin_0.05", bench=[])["decision"] == "pending: no cost measured"
     faster = _bench(**{"skin_0.05": 0.8})
     assert sc.decision("skin_0.05", bench=faster)["decision"] == "pending: 0 of 4 scenes run"

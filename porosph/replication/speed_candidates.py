@@ -128,27 +128,37 @@ def noise_table(tier: str = TIER) -> list[dict]:
     return _rows(load_records(tier, noise_root(), BASE_VERSION), tier, _jittered)
 
 
-def cost_ratio(name: str, bench: list[dict] | None = None) -> float | None:
-    """The candidate's ms/step over the frozen setting's in the latest benchmark run that
-    timed it (benchmarks/speed_candidates.py; only ratios from one run compare), or None."""
+#: a candidate must save at least 5 % per step to be worth its error runs: the same
+#: candidate's ratio varies by 5-7 % from one benchmark run to the next on these machines
+#: (skin_0.2: 1.09, 0.95, 1.00), so a smaller gain cannot be told from timing noise
+MAX_COST_RATIO = 0.95
+
+
+def cost_ratio(name: str, bench: list[dict] | None = None) -> tuple[float, int] | None:
+    """The candidate's ms/step over the frozen setting's, averaged over the benchmark runs
+    that timed it (benchmarks/speed_candidates.py; each ratio is from one run, since only
+    ratios measured together compare), and how many runs; None if never timed."""
     from .studies.data import benchmark_rows
     rows = benchmark_rows("speed_candidates", drop=()) if bench is None else bench
-    timed = [r for r in rows or [] if r["candidate"] == check_candidate(name)]
-    return float(timed[-1]["ratio"]) if timed else None
+    timed = [float(r["ratio"]) for r in rows or [] if r["candidate"] == check_candidate(name)]
+    return (sum(timed) / len(timed), len(timed)) if timed else None
 
 
 def decision(name: str, tier: str = TIER, bench: list[dict] | None = None) -> dict:
-    """Kept or rejected, and why: a candidate that is not faster per step is rejected
-    without its error runs; one that changes any scene's outcome is rejected; one that keeps
-    every outcome of :func:`scene_set` still needs its bisected thresholds (< 0.25 m/s)."""
-    ratio = cost_ratio(name, bench)
+    """Kept or rejected, and why: a candidate whose mean cost ratio is above
+    MAX_COST_RATIO is rejected without its error runs; one that changes any scene's outcome
+    is rejected; one that keeps every outcome of :func:`scene_set` still needs its bisected
+    thresholds (< 0.25 m/s)."""
+    cost = cost_ratio(name, bench)
+    ratio = None if cost is None else cost[0]
     rows = table(name, tier)
     n_set = len(scene_set(tier))
     changed = sum(not r["same_outcome"] for r in rows)
-    if ratio is None:
+    if cost is None:
         state = "pending: no cost measured"
-    elif ratio >= 1.0:
-        state = f"rejected: not faster ({ratio:.2f}x the frozen ms/step)"
+    elif ratio > MAX_COST_RATIO:
+        state = (f"rejected: not measurably faster ({ratio:.2f}x the frozen ms/step, mean "
+                 f"of {cost[1]} benchmark run{'s' if cost[1] > 1 else ''})")
     elif changed:
         state = f"rejected: {changed} of {len(rows)} outcomes change"
     elif len(rows) < n_set:
@@ -156,4 +166,5 @@ def decision(name: str, tier: str = TIER, bench: list[dict] | None = None) -> di
     else:
         state = "keeps every outcome: bisected thresholds pending"
     return dict(candidate=name, ms_ratio=None if ratio is None else round(ratio, 3),
-                scenes_run=len(rows), scenes=n_set, outcomes_changed=changed, decision=state)
+                timing_runs=0 if cost is None else cost[1], scenes_run=len(rows),
+                scenes=n_set, outcomes_changed=changed, decision=state)
