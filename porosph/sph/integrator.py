@@ -159,6 +159,9 @@ class Integrator:
             raise ValueError(f"variable_h=True runs in the 3-D and quarter CPU solvers with "
                              f"pairs='half' only, not in {type(self).__name__} with "
                              f"pairs={pairs!r}")
+        if self.settings.pack_float32 and (self.geometry == "axisym" or self.device != "cpu"):
+            raise ValueError(f"pack_float32=True runs in the 3-D and quarter CPU solvers "
+                             f"only, not in {type(self).__name__}")
         self.h = self.settings.h_factor * float(spacing)
         self.kind = kernel_id(self.settings.kernel)
         self.rho_s = float(rho_s)
@@ -183,9 +186,6 @@ class Integrator:
         self._s_p = np.zeros((n, 6))
         self._s_y = np.zeros((n, 6))
         self._mu = np.zeros(n)
-        if self.settings.pack_float32 and (self.geometry == "axisym" or self.device != "cpu"):
-            raise ValueError(f"pack_float32=True runs in the 3-D and quarter CPU solvers "
-                             f"only, not in {type(self).__name__}")
         self._D = np.zeros((n, equations.PACK_WIDTH),
                            np.float32 if self.settings.pack_float32 else np.float64)
         self.csig = np.zeros(n)  # longitudinal signal speed (time step)
