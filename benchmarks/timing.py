@@ -20,17 +20,12 @@ def best_rate(step, n: int, steps: int, warm: int = 3, repeats: int = 3) -> floa
 
 
 def rates_half_args(it, D=None):
-    """The arguments the integrator passes to ``equations.rates_half`` in a half-list
-    evaluation (Integrator._evaluate), with fresh output arrays and ``D`` in place of the
+    """The arguments the solver ``it`` passes to ``equations.rates_half`` (its
+    ``_rates_half_args``), with fresh output arrays and buffers and ``D`` in place of the
     packed rows when given: (args, outputs), outputs = (acc, drho, ds, du_stress, du_av,
     vsig).  ``it`` must have evaluated once (chunk bounds and correction matrices set)."""
     import numpy as np
-    st = it.settings
     n = it.P.n
     out = (np.zeros((n, 3)), np.zeros(n), np.zeros((n, 6)), np.zeros(n), np.zeros(n),
            np.zeros(n))
-    args = (it._D if D is None else D, it._s_y, it._mu, it.csig, it._C,
-            st.gradient_correction, it.nlist.offsets, it.nlist.indices, it._bounds,
-            it._reach, it.h, it.kind, st.alpha, st.beta, st.av_length,
-            np.zeros_like(it._buf), *out, it._hv, None)
-    return args, out
+    return it._rates_half_args(D, out, np.zeros_like(it._buf)), out

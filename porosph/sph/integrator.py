@@ -280,16 +280,23 @@ class Integrator:
             correction.correction_half(self._D, self.nlist.offsets, self.nlist.indices,
                                       self._bounds, self._reach, self.h, self.kind,
                                       self._buf, self._C, st.balsara, self._hv)
-        equations.rates_half(self._D, self._s_y, self._mu, self.csig, self._C, corrected,
-                             self.nlist.offsets, self.nlist.indices, self._bounds,
-                             self._reach, self.h,
-                             self.kind, st.alpha, st.beta, st.av_length, self._buf, self.acc,
-                             self.drho,
-                             self.ds, self.dus, self.dua, self.vsig, self._hv, self._C_next)
+        equations.rates_half(*self._rates_half_args())
         if st.correction_lag:  # this evaluation's matrices serve the next
             self._C, self._C_next = self._C_next, self._C
             self._lag_ready = True
         self._artificial_stress()
+
+    def _rates_half_args(self, D=None, out=None, buf=None) -> tuple:
+        """The arguments of equations.rates_half for the packed state: ``D`` (default the
+        packed rows), ``out`` (acc, drho, ds, du_stress, du_av, vsig; default the solver's)
+        and ``buf`` (the per-thread buffers) replace the solver's own where given, as the
+        benchmarks do.  Needs the chunk bounds of a first half-list evaluation."""
+        st = self.settings
+        out = (self.acc, self.drho, self.ds, self.dus, self.dua, self.vsig) if out is None else out
+        return (self._D if D is None else D, self._s_y, self._mu, self.csig, self._C,
+                st.gradient_correction, self.nlist.offsets, self.nlist.indices, self._bounds,
+                self._reach, self.h, self.kind, st.alpha, st.beta, st.av_length,
+                self._buf if buf is None else buf, *out, self._hv, self._C_next)
 
     def _artificial_stress(self):
         """Monaghan's artificial stress (only when settings.artificial_stress > 0)."""
