@@ -412,7 +412,7 @@ def test_the_v5_ladder_reads_quarter_tiers_on_their_lattice_with_the_studys_runs
                     ((rp.Scenario(0.35, 0.10, 0.06, v, anchor=anchor), g) for v, g in vs)}
     asked = []
     monkeypatch.setattr(timestep, "version_records",
-                        lambda t, v: asked.append((t, v)) or table.get(t, {}))
+                        lambda t, v, root=None: asked.append((t, v)) or table.get(t, {}))
     got = {s["tier"]: s for s in rp.ladder_series(
         lambda c: (c["phi"], c["R_t_cm"], c["R_p_cm"]) == (0.35, 10.0, 6.0), version=5)}
     assert set(got) == {"q2", "x3"} and {v for _, v in asked} == {5}
@@ -441,7 +441,7 @@ def test_thresholds_by_version_read_each_versions_runs_on_the_tiers_lattice(monk
             ("q1", 5): {Scenario(*c, 10.0, anchor="centred"): rec(True),
                         Scenario(*c, 11.0, anchor="centred"): rec(False),
                         Scenario(*c, 9.0): rec(False)}}  # a corner run: not read at q1
-    monkeypatch.setattr(ts, "version_records", lambda t, v: recs.get((t, v), {}))
+    monkeypatch.setattr(ts, "version_records", lambda t, v, root=None: recs.get((t, v), {}))
     rows = {r["tier"]: r for r in studies.thresholds_by_version([c], ("x4", "q1"), (3, 5))}
     assert rows["x4"]["v5"] == "21.5 +- 0.5" and rows["x4"]["v3"] == "—"
     assert rows["q1"]["v5"] == "10.5 +- 0.5"
@@ -456,7 +456,7 @@ def test_the_lattice_ladder_reads_a_versions_runs_as_the_verdict_does(monkeypatc
     c = (0.35, 0.10, 0.06)
     recs = {("x3", 5): {Scenario(*c, 20.62): dict(status="ok", growth=True, wall_s=3600.0),
                         Scenario(*c, 21.12): dict(status="ok", growth=False, wall_s=0.0)}}
-    monkeypatch.setattr(ts, "version_records", lambda t, v: recs.get((t, v), {}))
+    monkeypatch.setattr(ts, "version_records", lambda t, v, root=None: recs.get((t, v), {}))
     (row,) = studies.lattice_ladder(c, tiers=("x3",), versions=(5,))
     assert (row["lattice"], row["ours"], row["runs"]) == ("corner", "20.87 +- 0.25", 2)
     assert row["wall_h"] == pytest.approx(1.0)

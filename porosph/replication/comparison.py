@@ -35,12 +35,9 @@ def power_law_fit(x, y, yerr=None):
 
 
 def _records(tier: str, root: Path | None, version: int) -> dict:
-    """A version's records at a tier: ``root``'s, or by default the tier records with the
-    time-step study's runs of the same numerics (timestep.version_records)."""
-    if root is not None:
-        return load_records(tier, root, version)
+    """A version's records at a tier (timestep.version_records)."""
     from .timestep import version_records
-    return version_records(tier, version)
+    return version_records(tier, version, root)
 
 
 def compare(tier: str, root: Path | None = None, out_dir: Path | None = None,

@@ -64,13 +64,13 @@ def table(configs=CONFIGS, tiers=None, root=None,
     pipeline's; with the time-step study's runs of the same numerics, as compare reads
     them): our bracket on the tier's lattice (quarter tiers: the axis-centred one they run),
     its distance from the published one, and what the records of that configuration cost."""
-    from .comparison import _records
     from .tiers import tier_anchor, tier_version
+    from .timestep import version_records
     tiers = tiers or LADDERS["3d"] + LADDERS["axisym"]
     pub = rp.published_brackets()
     rows = []
     for t in tiers:
-        recs = _records(t, root, tier_version(t, physics_version))
+        recs = version_records(t, tier_version(t, physics_version), root)
         for c in configs:
             mine = rp.lattice_records(recs, c, anchor=tier_anchor(t))
             if not mine:

@@ -95,10 +95,13 @@ def study_point(version: int):
     return None
 
 
-def version_records(tier: str, version: int) -> dict:
+def version_records(tier: str, version: int, root=None) -> dict:
     """A version's records at a tier: its tier records and, where its setting is a point
     of this study, the study's records there (the same numerics, run before the version was
-    frozen; a tier record wins where both have a scenario)."""
+    frozen; a tier record wins where both have a scenario).  ``root``: that results root's
+    records alone (a study or test root holds no time-step study runs)."""
+    if root is not None:
+        return load_records(tier, root, version)
     recs = load_records(tier, None, version)
     point = study_point(version)
     if point is None:

@@ -43,8 +43,7 @@ def lattice_ladder(config=(0.35, 0.10, 0.06),
     for t in tiers:
         anchors = ("centred",) if tier_geometry(t) == "quarter" else ("corner", "centred")
         for v in versions:
-            recs = (version_records(t, v) if root is None
-                    else load_records(t, root, physics_version=v))
+            recs = version_records(t, v, root)
             for a in anchors:
                 mine = [r for s, r in recs.items() if s.config == tuple(config)
                         and s.anchor == a and s.lattice == "cubic" and not s.jitter
