@@ -41,7 +41,7 @@ class NumericalSettings:
     |div v|/(|div v| + |curl v| + 1e-4 c/h), which suppress it in shear (a study option;
     needs gradient_correction, whose pass computes the factors); integrator: 'kdk' (the
     frozen leapfrog) or 'heun' (second-order Runge-Kutta, two evaluations per step, as the
-    group code's RK2 without its error control; a study option, full 3-D solver only);
+    group code's RK2 without its error control; a study option, 3-D and quarter solvers);
     variable_h: each particle's smoothing length follows its volume,
     h_i = h min(1, (V_i/V_0)^(1/3)) with V_i = m_i/rho_i and V_0 the particle volume of the
     start lattice, so compacted material keeps its neighbour number; pairs use the mean

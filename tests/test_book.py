@@ -204,7 +204,7 @@ def test_findings_boxes_match_the_committed_records():
     from porosph.replication import dissipation
     dis = book.stamps(_page("fidelity"), "dissipation")
     assert dis, "the fidelity page records no dissipation stamp"
-    finer = dissipation.table(dissipation.QUARTER_VARIANTS, dissipation.FINER_TIER)
+    finer = dissipation.table(tier=dissipation.FINER_TIER)
     assert dis[-1] == json.loads(json.dumps(dict(rows=dissipation.table(), finer=finer,
                                                  drop=dissipation.drop_table())))
     perf = book.stamps(_page("performance"), "performance")

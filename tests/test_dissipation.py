@@ -112,19 +112,18 @@ def test_finer_seeds_scale_the_frozen_threshold_and_a_variants(monkeypatch):
         d.finer_seed("10cm-6cm-25%", "h1.0")
 
 
-def test_finer_refuses_full_3d_variants_before_any_run(monkeypatch):
+def test_finer_refuses_unknown_variants_before_any_run(monkeypatch):
     import porosph.replication.runs as runs
     monkeypatch.setattr(runs, "bisect_threshold", lambda *a, **k: pytest.fail("ran"))
-    for v in ("heun", "group_code"):
-        with pytest.raises(ValueError, match=f"variant='{v}' runs in full 3-D only"):
-            d.bisect_finer("10cm-6cm-25%", v)
     with pytest.raises(ValueError, match="variant='weak'"):
         d.bisect_finer("10cm-6cm-25%", "weak")
+    with pytest.raises(ValueError, match="family='10cm-6cm-45%'"):
+        d.bisect_finer("10cm-6cm-45%", "heun")
 
 
 def test_finer_jobs_follow_the_variants_that_move_a_family(monkeypatch):
     row = lambda fam, var, dv: dict(family=fam, variant=var, dv_th=dv)
-    monkeypatch.setattr(d, "table", lambda variants: [
+    monkeypatch.setattr(d, "table", lambda *a, **k: [
         row("10cm-6cm-25%", "frozen (v5)", 0.0), row("10cm-6cm-25%", "h1.0", -2.0),
         row("10cm-6cm-25%", "balsara", -1.5), row("10cm-6cm-15%", "av_support", 1.0),
         row("10cm-6cm-15%", "h1.5", None)])
@@ -133,8 +132,8 @@ def test_finer_jobs_follow_the_variants_that_move_a_family(monkeypatch):
                               (q("10cm-6cm-25%"), "balsara")]
     ran = []
     monkeypatch.setattr(d, "_job", lambda job: ran.append(job))
-    with pytest.raises(ValueError, match="variant='heun' runs in full 3-D only"):
-        d.run_study([(q("10cm-6cm-25%"), None), (q("10cm-6cm-25%"), "heun")], progress=False)
+    with pytest.raises(ValueError, match="variant='weak'"):
+        d.run_study([(q("10cm-6cm-25%"), None), (q("10cm-6cm-25%"), "weak")], progress=False)
     assert ran == []
 
 

@@ -6,7 +6,6 @@ import pytest
 from porosph.material import RHO_S, SHEAR_TO_BULK, bulk_modulus
 from porosph.physics import frozen_material, frozen_settings
 from porosph.scenes import block, collision
-from porosph.solvers.symmetry import MirrorIntegrator
 from porosph.sph import diagnostics as dg
 from porosph.sph.integrator import Integrator, NumericalSettings
 from collision_state import advanced_collision
@@ -69,9 +68,26 @@ def test_with_the_group_codes_other_defaults_momentum_and_energy_still_close():
     assert it._hv is not None and np.ptp(it._hv) > 0  # the lengths do follow the volumes
 
 
-def test_refused_where_the_predictor_is_not_mirrored_and_for_unknown_names():
-    q = collision(0.04, 0.02, 0.35, 10.0, 0.008, anchor="centred", geometry="quarter")
-    with pytest.raises(ValueError, match="integrator='heun' runs in the full 3-D solver only"):
-        MirrorIntegrator(q.particles, q.spacing, HEUN, material=MAT)
+def test_refused_in_the_axisymmetric_solver_and_for_unknown_names():
+    from porosph.solvers.axisym import AxisymIntegrator
+    a = collision(0.04, 0.02, 0.35, 10.0, 0.008, geometry="axisym")
+    with pytest.raises(ValueError, match="integrator='heun' runs in the full 3-D and quarter"):
+        AxisymIntegrator(a.particles, a.spacing, frozen_settings(2, integrator="heun"),
+                         material=frozen_material(2))
     with pytest.raises(ValueError, match="integrator='rk4' is unknown"):
         NumericalSettings(integrator="rk4")
+
+
+@pytest.mark.parametrize("variant", ["heun", "group_code"])
+def test_the_quarter_solver_follows_the_full_one(variant):
+    """Under Heun (alone, and with the group code's other defaults) the quarter solver gives
+    its full-solver counterpart's state through contact and compaction (crossing a mirror
+    plane: test_symmetry), so the dissipation study's 5.2 mm re-measures of these variants
+    run in quarter symmetry."""
+    from collision_state import quarter_and_full
+    from porosph.replication.dissipation import VARIANTS
+    st = frozen_settings(5, **VARIANTS[variant])
+    itf, itq, F, Q, j = quarter_and_full((0.04, 0.02, 0.35, 10.0, 0.008), st, MAT)
+    assert np.abs(F.x[j] - Q.x).max() < 1e-12
+    assert np.abs(F.v[j] - Q.v).max() < 1e-10 * 10.0
+    assert np.abs(F.s[j] - Q.s).max() < 1e-9 * np.abs(F.s).max()

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from porosph.physics import frozen_material, frozen_settings
 from porosph.sph import diagnostics as dg
 from porosph.scenes import collision
 from porosph.run.simulation import run_collision
@@ -36,6 +37,24 @@ def test_quarter_run_equals_full_run_to_round_off():
     ef = dg.energy_budget(F)
     eq = dg.energy_budget(itq.state()[0])
     assert eq["total"] == pytest.approx(ef["total"], rel=1e-10)
+
+
+@pytest.mark.parametrize("variant", [None, "heun"])
+def test_particles_crossing_a_plane_follow_the_full_run(variant):
+    """Particles driven across the plane x = 0 are put back as their own mirror images, their
+    rates with them (the step's predictor reads the rates: leaving them unmirrored put the
+    leapfrog 1e-8 m off in x and 2e-4 m/s off in v after 40 steps at 100 m/s inflow); Heun
+    mirrors nothing inside a step.  The quarter run then follows the full one to round-off."""
+    from collision_state import mirrored
+    from porosph.replication.dissipation import VARIANTS
+    st = frozen_settings(5, **(VARIANTS[variant] if variant else {}))
+    itf, itq, F, Q, j = quarter_and_full((0.04, 0.02, 0.35, 10.0, 0.008), st,
+                                         frozen_material(5), inflow=100.0, steps=45)
+    assert itq.reflections > 0
+    x, v, s = mirrored(F, j)
+    assert np.abs(x - Q.x).max() < 1e-14
+    assert np.abs(v - Q.v).max() < 1e-12 * 100.0
+    assert np.abs(s - Q.s).max() < 1e-12 * np.abs(F.s).max()
 
 
 def test_quarter_record_equals_full_record():

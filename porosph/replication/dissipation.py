@@ -219,16 +219,8 @@ def reference_fall() -> dict | None:
 
 
 #: the re-measure tier of a variant that moves a family by more than 1 m/s: 5.2 mm in
-#: quarter symmetry (the variants the quarter solver runs: not heun, whose predictor is not
-#: mirrored, so not group_code either)
+#: quarter symmetry (every variant has a quarter form)
 FINER_TIER = "q2"
-QUARTER_VARIANTS = ("av_support", "h1.0", "h1.5", "balsara", "variable_h")
-
-
-def _check_finer_variant(variant: str | None) -> None:
-    if variant is not None and check_variant(variant) not in QUARTER_VARIANTS:
-        raise ValueError(f"variant={variant!r} runs in full 3-D only; at {FINER_TIER} "
-                         f"valid: {list(QUARTER_VARIANTS)}")
 
 
 def finer_seed(family: str, variant: str | None, tol: float = 0.5) -> Bracket:
@@ -267,7 +259,8 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
     :func:`bisect_variant`."""
     from .runs import bisect_threshold, bisected
     check_family(family)
-    _check_finer_variant(variant)
+    if variant is not None:
+        check_variant(variant)
     # the frozen setting's runs may sit in another study's root
     done = bisected(FAMILIES[family], family_bracket(family, variant, FINER_TIER), tol)
     if done is not None:
@@ -288,10 +281,10 @@ STUDY = tuple((f, v) for v in VARIANTS for f in ("10cm-6cm-25%", "10cm-6cm-15%",
 
 def finer_jobs(min_shift: float = 1.0) -> list:
     """The 5.2 mm re-measures the 7.8 mm records call for: ((FINER_TIER, family), variant)
-    for every quarter-capable variant that moves a family by more than ``min_shift`` m/s,
-    after the frozen setting's own ((FINER_TIER, family), None)."""
+    for every variant that moves a family by more than ``min_shift`` m/s, after the frozen
+    setting's own ((FINER_TIER, family), None)."""
     out = []
-    for r in table(QUARTER_VARIANTS):
+    for r in table():
         if r["dv_th"] is not None and abs(r["dv_th"]) > min_shift:
             q = (FINER_TIER, r["family"])
             out += [j for j in ((q, None), (q, r["variant"])) if j not in out]
@@ -318,7 +311,8 @@ def run_study(jobs=None, workers: int = 2, progress: bool = True) -> list:
     for what, variant in jobs:
         if isinstance(what, tuple):
             check_family(what[1])
-            _check_finer_variant(variant)
+            if variant is not None:
+                check_variant(variant)
             continue
         if what != "drop" or variant is not None:
             check_variant(variant)

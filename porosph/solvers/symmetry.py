@@ -93,18 +93,23 @@ def mirror_tensor_rows(T, real_row, src, image, s_sign):
 
 
 @nb.njit(parallel=True, cache=True)
-def reflect_across(x, v, s, axis):
+def reflect_across(x, v, s, acc, ds, axis):
     """Particles that drifted across the mirror plane x[axis] = 0 (axis 0 or 1) are their
-    own mirror images: put them back.  The stress components odd under that mirror change
-    sign (xy and xz for axis 0, xy and yz for axis 1).  Returns how many were moved."""
+    own mirror images: put them back.  The components odd under that mirror change sign:
+    x, v and the acceleration along the axis, and the stress and its rate in xy and xz
+    (axis 0) or xy and yz (axis 1) -- the rates too, since the step's predictor still
+    reads them.  Returns how many were moved."""
     odd = 4 if axis == 0 else 5
     n = 0
     for i in nb.prange(x.shape[0]):
         if x[i, axis] < 0.0:
             x[i, axis] = -x[i, axis]
             v[i, axis] = -v[i, axis]
+            acc[i, axis] = -acc[i, axis]
             s[i, 3] = -s[i, 3]
             s[i, odd] = -s[i, odd]
+            ds[i, 3] = -ds[i, 3]
+            ds[i, odd] = -ds[i, odd]
             n += 1
     return n
 
@@ -139,11 +144,13 @@ class GhostIntegrator(Integrator):
     def _on_rebuild(self, m: int) -> None:
         raise NotImplementedError
 
-    def _maybe_rebuild(self):
+    def _maybe_rebuild(self, reflect: bool = True):
         P = self.P
         flipped = 0
-        for axis in self.mirror_axes:
-            flipped += reflect_across(P.x, P.v, P.s, axis)
+        # a particle left unreflected (reflect=False) is still mirrored correctly: its
+        # ghost is built from wherever it is
+        for axis in (self.mirror_axes if reflect else ()):
+            flipped += reflect_across(P.x, P.v, P.s, self.acc, self.ds, axis)
         self.reflections += flipped
         if (self._built is not None and not flipped
                 and max_displacement_axial(P.x, self._built) <= 0.5 * self.nlist.skin):

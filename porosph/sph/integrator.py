@@ -144,10 +144,9 @@ class Integrator:
         self.P = particles
         self.settings, self.material, self.physics_version = physics.resolve(
             settings, material, physics_version, self.geometry)
-        if self.settings.integrator == "heun" and (
-                self.geometry != "3d" or type(self)._maybe_rebuild is not Integrator._maybe_rebuild):
-            raise ValueError(f"integrator='heun' runs in the full 3-D solver only, not in "
-                             f"{type(self).__name__} (its predictor is not mirrored)")
+        if self.settings.integrator == "heun" and self.geometry not in ("3d", "quarter"):
+            raise ValueError(f"integrator='heun' runs in the full 3-D and quarter solvers "
+                             f"only, not in {type(self).__name__}")
         if self.settings.correction_lag and (
                 self.geometry != "3d" or pairs != "half" or self.device != "cpu"
                 or type(self)._maybe_rebuild is not Integrator._maybe_rebuild):
@@ -231,7 +230,10 @@ class Integrator:
                 mat.sigma_factor, mat.shear_factor, mat.radial_return, mat.tension_update,
                 mat.yield_modulus, mat.sigma_floor_phi)
 
-    def _maybe_rebuild(self):
+    def _maybe_rebuild(self, reflect: bool = True):
+        """Rebuild the neighbour list if a particle moved too far.  ``reflect``: whether a
+        symmetry solver may mirror particles back into its domain now (False inside a Heun
+        step, whose start-of-step copies are not mirrored); no mirrors here."""
         if self.nlist.needs_rebuild(self.P.x):
             order = self.nlist.rebuild(self.P.x)
             self._bounds = None
@@ -460,7 +462,7 @@ class Integrator:
             _drift(P.x, P.v, dt)
             _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
                   P.u_av, self.dua, dt)
-            self._maybe_rebuild()
+            self._maybe_rebuild(reflect=False)  # y* and y0 stay on the same side
             P = self.P
             self._evaluate(P.v, P.rho, P.s)
             _heun_combine(self._h_x, self._h_v, self._h_rho, self._h_s, self._h_us,
