@@ -23,6 +23,7 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
     assert done["steps"] == full["steps"] and done["stop_reason"] == full["stop_reason"]
     for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max", "neighbour_builds"):
         assert done[k] == full[k], k
+    assert full["mirror_reflections"] == done["mirror_reflections"] == 0  # no mirrors in 3-D
     assert done["energy"] == full["energy"]
     # the record lists its three parts: steps add up, each call's threads are known
     assert [c["steps"] for c in done["calls"]] == [37, 41, full["steps"] - 78]
@@ -216,7 +217,7 @@ def test_quarter_checkpoint_resume_is_bit_identical(tmp_path):
     assert part["stop_reason"] == "paused" and ck.exists()
     done = run_collision(scene(), checkpoint_path=ck, **kw)
     assert done["steps"] == full["steps"] and done["neighbour_builds"] == full["neighbour_builds"]
-    for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max"):
+    for k in ("m1", "m2", "t_stop", "energy_error", "dt_min", "dt_max", "mirror_reflections"):
         assert done[k] == full[k], k
     assert done["energy"] == full["energy"]
     for k, v in full["history"].items():

@@ -55,6 +55,15 @@ def test_particles_crossing_a_plane_follow_the_full_run(variant):
     assert np.abs(x - Q.x).max() < 1e-14
     assert np.abs(v - Q.v).max() < 1e-12 * 100.0
     assert np.abs(s - Q.s).max() < 1e-12 * np.abs(F.s).max()
+    # a checkpoint keeps the count (records report it); one written without it: unknown
+    d = itq.checkpoint_state()
+    q = collision(0.04, 0.02, 0.35, 10.0, 0.008, anchor="centred", geometry="quarter")
+    again = MirrorIntegrator(q.particles, q.spacing, st, material=frozen_material(5))
+    again.restore_state(d)
+    assert again.reflections == itq.reflections
+    again.restore_state(dict(d, clock=d["clock"][:4]))
+    again.step()
+    assert again.reflections is None
 
 
 def test_quarter_record_equals_full_record():

@@ -178,7 +178,7 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
         raise FileNotFoundError(f"no checkpoint of {sc.name} at tier {tier}: {ck}")
     with np.load(ck) as z:
         loop = json.loads(str(z["loop"]))
-        t, steps, _, builds = (float(c) for c in z["clock"])
+        t, steps, _, builds = (float(c) for c in z["clock"][:4])  # (then reflections)
         v, m, body = z["P_v"], z["P_m"], z["P_body"]
     # the whole bodies' masses (a quarter tier's checkpoint holds a quarter of them)
     images = 4 if tier_geometry(tier) == "quarter" else 1

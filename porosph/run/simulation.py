@@ -381,7 +381,8 @@ class _Run:
             simulated=True, steps=integ.steps, t_stop=integ.t, stop_reason=stop,
             wall_s=wall, updates_per_s=self.updates / wall if wall > 0 else None,
             dt_min=float(min(dts)) if dts else None, dt_max=float(max(dts)) if dts else None,
-            neighbour_builds=integ.nlist.builds, dt_steps=self.dt_steps,
+            neighbour_builds=integ.nlist.builds, mirror_reflections=integ.reflections,
+            dt_steps=self.dt_steps,
             momentum_drift=float(np.linalg.norm(lin - self.lin0) / pscale),
             angular_momentum_drift=float(np.linalg.norm(ang - self.ang0)
                                          / (pscale * scene.R_t)),

@@ -151,7 +151,8 @@ class GhostIntegrator(Integrator):
         # ghost is built from wherever it is
         for axis in (self.mirror_axes if reflect else ()):
             flipped += reflect_across(P.x, P.v, P.s, self.acc, self.ds, axis)
-        self.reflections += flipped
+        if self.reflections is not None:  # None: resumed from a checkpoint without the count
+            self.reflections += flipped
         if (self._built is not None and not flipped
                 and max_displacement_axial(P.x, self._built) <= 0.5 * self.nlist.skin):
             return

@@ -338,6 +338,8 @@ class Integrator:
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
     #: arrays a step holds across a rebuild besides the rates (Heun's start of step)
     _carried: tuple = ()
+    #: particles put back across a mirror plane so far (symmetry solvers; none in full 3-D)
+    reflections: int = 0
     _HEUN = ("_h_x", "_h_v", "_h_rho", "_h_s", "_h_us", "_h_ua",
              "_h_acc", "_h_drho", "_h_ds", "_h_dus", "_h_dua")
     #: the state below is all a step reads; solvers with more (ghost lists) set False
@@ -357,7 +359,8 @@ class Integrator:
         d = {f"P_{f.name}": getattr(self.P, f.name) for f in fields(self.P)}
         d.update({k: getattr(self, k) for k in self._RATES})
         d["x_built"] = self.nlist.x_built
-        d["clock"] = np.array([self.t, self.steps, self.dt, self.nlist.builds], float)
+        d["clock"] = np.array([self.t, self.steps, self.dt, self.nlist.builds,
+                               -1 if self.reflections is None else self.reflections], float)
         if self._lag_ready:  # correction_lag: the matrices the next evaluation uses
             d["C_lagged"] = self._C
         return d
@@ -374,9 +377,12 @@ class Integrator:
             setattr(self, k, np.ascontiguousarray(d[k]))
 
     def _restore_clock(self, d) -> None:
-        t, steps, dt, builds = d["clock"]
+        t, steps, dt, builds = d["clock"][:4]
         self.t, self.steps, self.dt = float(t), int(steps), float(dt)
         self.nlist.builds = int(builds)
+        # (checkpoints written before the count was kept: None, not known)
+        n = int(d["clock"][4]) if len(d["clock"]) > 4 else -1
+        self.reflections = None if n < 0 else n
 
     def restore_state(self, d) -> None:
         """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
