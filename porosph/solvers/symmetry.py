@@ -123,7 +123,6 @@ class GhostIntegrator(Integrator):
     ``_image`` give the source particle and the image (0: the particle itself, k:
     ``POS_SIGN[k]``) of every row of the sorted list."""
 
-    mirror_axes: tuple = ()
     pair_forms: tuple = ("full",)
     checkpointable = False  # subclasses whose state is all in checkpoint_state set True
 

@@ -338,7 +338,9 @@ class Integrator:
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
     #: arrays a step holds across a rebuild besides the rates (Heun's start of step)
     _carried: tuple = ()
-    #: particles put back across a mirror plane so far (symmetry solvers; none in full 3-D)
+    #: the mirror planes x[axis] = 0 of a symmetry solver (none in full 3-D) and how many
+    #: particles were put back across them so far
+    mirror_axes: tuple = ()
     reflections: int = 0
     _HEUN = ("_h_x", "_h_v", "_h_rho", "_h_s", "_h_us", "_h_ua",
              "_h_acc", "_h_drho", "_h_ds", "_h_dus", "_h_dua")
@@ -380,9 +382,9 @@ class Integrator:
         t, steps, dt, builds = d["clock"][:4]
         self.t, self.steps, self.dt = float(t), int(steps), float(dt)
         self.nlist.builds = int(builds)
-        # (checkpoints written before the count was kept: None, not known)
+        # a checkpoint written before the count was kept: not known (None) where mirrors are
         n = int(d["clock"][4]) if len(d["clock"]) > 4 else -1
-        self.reflections = None if n < 0 else n
+        self.reflections = n if n >= 0 else (None if self.mirror_axes else 0)
 
     def restore_state(self, d) -> None:
         """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
