@@ -24,11 +24,12 @@ RUNGS = (COARSER, TIER)
 FULL_3D = ("x3", "x4")
 
 #: (claim, (phi, R_t [m], R_p [m])) in the order they run: the reference case, the large
-#: projectile, the target-size series and the constant-ratio series, all at phi = 35 %
+#: projectile, the target-size series, the constant-ratio series and the third projectile
+#: size of the sigma_r fit at 35 % (with 6 and 10 cm), all at phi = 35 %
 JOBS = (("reference case", (0.35, 0.10, 0.06)), ("projectile size", (0.35, 0.10, 0.10)),
         ("target size", (0.35, 0.06, 0.06)), ("target size", (0.35, 0.08, 0.06)),
         ("constant ratio", (0.35, 0.05, 0.03)), ("constant ratio", (0.35, 0.083, 0.05)),
-        ("constant ratio", (0.35, 0.15, 0.09)))
+        ("constant ratio", (0.35, 0.15, 0.09)), ("σ_r at 35 %", (0.35, 0.10, 0.08)))
 
 REFERENCE = JOBS[0][1]
 
