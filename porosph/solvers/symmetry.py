@@ -146,8 +146,8 @@ class GhostIntegrator(Integrator):
     def _maybe_rebuild(self, reflect: bool = True):
         P = self.P
         flipped = 0
-        # a particle left unreflected (reflect=False) is still mirrored correctly: its
-        # ghost is built from wherever it is
+        # reflect=False (inside a Heun step, whose start-of-step copies are not mirrored):
+        # a particle left across a plane is still mirrored right, its ghost built from it
         for axis in (self.mirror_axes if reflect else ()):
             flipped += reflect_across(P.x, P.v, P.s, self.acc, self.ds, axis)
         if self.reflections is not None:  # None: resumed from a checkpoint without the count

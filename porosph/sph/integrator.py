@@ -231,9 +231,7 @@ class Integrator:
                 mat.yield_modulus, mat.sigma_floor_phi)
 
     def _maybe_rebuild(self, reflect: bool = True):
-        """Rebuild the neighbour list if a particle moved too far.  ``reflect``: whether a
-        symmetry solver may mirror particles back into its domain now (False inside a Heun
-        step, whose start-of-step copies are not mirrored); no mirrors here."""
+        """Rebuild the list if a particle moved too far (``reflect``: see GhostIntegrator)."""
         if self.nlist.needs_rebuild(self.P.x):
             order = self.nlist.rebuild(self.P.x)
             self._bounds = None
@@ -338,8 +336,7 @@ class Integrator:
     _RATES = ("acc", "drho", "ds", "dus", "dua", "vsig", "p", "regime")
     #: arrays a step holds across a rebuild besides the rates (Heun's start of step)
     _carried: tuple = ()
-    #: the mirror planes x[axis] = 0 of a symmetry solver (none in full 3-D) and how many
-    #: particles were put back across them so far
+    #: a symmetry solver's mirror planes x[axis] = 0 and the particles put back across them
     mirror_axes: tuple = ()
     reflections: int = 0
     _HEUN = ("_h_x", "_h_v", "_h_rho", "_h_s", "_h_us", "_h_ua",
@@ -379,11 +376,9 @@ class Integrator:
             setattr(self, k, np.ascontiguousarray(d[k]))
 
     def _restore_clock(self, d) -> None:
-        t, steps, dt, builds = d["clock"][:4]
-        self.t, self.steps, self.dt = float(t), int(steps), float(dt)
-        self.nlist.builds = int(builds)
-        # a checkpoint written before the count was kept: not known (None) where mirrors are
-        n = int(d["clock"][4]) if len(d["clock"]) > 4 else -1
+        t, steps, dt, builds = (float(c) for c in d["clock"][:4])
+        self.t, self.steps, self.dt, self.nlist.builds = t, int(steps), dt, int(builds)
+        n = int(d["clock"][4]) if len(d["clock"]) > 4 else -1  # -1: written without it
         self.reflections = n if n >= 0 else (None if self.mirror_axes else 0)
 
     def restore_state(self, d) -> None:
