@@ -41,10 +41,9 @@ def test_quarter_run_equals_full_run_to_round_off():
 
 @pytest.mark.parametrize("variant", [None, "heun"])
 def test_particles_crossing_a_plane_follow_the_full_run(variant):
-    """Particles driven across the plane x = 0 are put back as their own mirror images, their
-    rates with them (the step's predictor reads the rates: leaving them unmirrored put the
-    leapfrog 1e-8 m off in x and 2e-4 m/s off in v after 40 steps at 100 m/s inflow); Heun
-    mirrors nothing inside a step.  The quarter run then follows the full one to round-off."""
+    """Particles driven across the plane x = 0 are put back as their own mirror images with
+    their rates (the leapfrog's predictor reads them); Heun mirrors nothing inside a step.
+    The quarter run follows the full one to round-off."""
     from collision_state import mirrored
     from porosph.replication.dissipation import VARIANTS
     st = frozen_settings(5, **(VARIANTS[variant] if variant else {}))
