@@ -137,7 +137,6 @@ class GhostIntegrator(Integrator):
                              f"{type(self).__name__}: valid there is 0 (3-D Integrator only)")
         self._built = None
         self.ghost_count = 0
-        self.reflections = 0
         super().__init__(particles, spacing, settings, **kw)
 
     def _on_rebuild(self, m: int) -> None:
