@@ -266,7 +266,9 @@ def test_verdict_page_systematic_range_matches_the_records():
     from porosph.replication import dissipation
     shown = book.stamps(_page("verdict"), "systematic_range")
     assert shown, "the verdict page records no systematic-range stamp"
+    finer = dissipation.systematic_range(tier=dissipation.FINER_TIER)
     assert shown[-1] == json.loads(json.dumps(dict(rows=dissipation.systematic_range(),
+                                                   finer=finer,
                                                    fall=dissipation.reference_fall())))
 
 

@@ -64,7 +64,7 @@ def test_energy_split_means_the_fractions_of_the_bracketing_runs():
 
 def test_systematic_range_spans_the_bisected_settings_and_places_the_paper(monkeypatch):
     row = lambda fam, var, v: dict(family=fam, variant=var, v_th=v, err=0.5)
-    monkeypatch.setattr(d, "table", lambda variants=(): [
+    monkeypatch.setattr(d, "table", lambda variants=(), tier=d.TIER: [
         row("10cm-6cm-25%", "frozen (v5)", 18.0), row("10cm-6cm-25%", "h1.0", 16.0),
         row("10cm-6cm-25%", "heun", None), row("10cm-6cm-15%", "frozen (v5)", 7.5)])
     got = {r["family"]: r for r in d.systematic_range()}
@@ -74,6 +74,9 @@ def test_systematic_range_spans_the_bisected_settings_and_places_the_paper(monke
         16.0, "h1.0", 18.0, "frozen (v5)", 2)
     assert r["paper_inside"] is False  # the paper's 10.5 +- 0.5
     assert got["10cm-6cm-15%"]["paper_inside"] is True  # 7.5 +- 0.5 meets 6.75 +- 0.75
+    # at the re-measure tier a family needs the frozen setting and a variant to span
+    finer = {r["family"]: r for r in d.systematic_range(tier=d.FINER_TIER)}
+    assert set(finer) == {"10cm-6cm-25%"} and finer["10cm-6cm-25%"]["tier"] == d.FINER_TIER
 
 
 def test_drop_scenes_of_the_frozen_setting_go_to_the_tier_records(monkeypatch):

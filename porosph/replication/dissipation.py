@@ -178,22 +178,23 @@ def drop_table(variants=tuple(VARIANTS)) -> list[dict]:
     return rows
 
 
-def systematic_range(variants=tuple(VARIANTS)) -> list[dict]:
-    """Per family: the span of v_th over the frozen setting and every variant bisected on
-    both sides (the replication's systematic uncertainty from choices the paper does not
-    state), the settings at its ends, and the paper's bracket beside it."""
+def systematic_range(variants=tuple(VARIANTS), tier: str = TIER) -> list[dict]:
+    """Per family at ``tier``: the span of v_th over the frozen setting and every variant
+    bisected on both sides (the replication's systematic uncertainty from choices the paper
+    does not state), the settings at its ends, and the paper's bracket beside it.  At a
+    tier other than the study's, only families with two settings bisected there."""
     from .published import published_brackets
     pub = published_brackets()
     out = []
-    tab = table(variants)
+    tab = table(variants, tier)
     for fam, config in FAMILIES.items():
         rows = [r for r in tab if r["family"] == fam and r["v_th"] is not None]
-        if not rows:
+        if len(rows) < (1 if tier == TIER else 2):
             continue
         lo = min(rows, key=lambda r: r["v_th"])
         hi = max(rows, key=lambda r: r["v_th"])
         paper = pub[config]
-        out.append(dict(family=fam, tier=TIER, physics_version=BASE_VERSION,
+        out.append(dict(family=fam, tier=tier, physics_version=BASE_VERSION,
                         low=lo["v_th"], low_setting=lo["variant"], high=hi["v_th"],
                         high_setting=hi["variant"], settings=len(rows),
                         paper=paper.describe(), paper_v_th=paper.v_th,
