@@ -239,3 +239,13 @@ def test_a_checkpointed_sweep_pauses_its_runs_and_the_axisymmetric_tier_runs_wit
     monkeypatch.setattr(rp.runs, "_run_job", lambda job: seen.append((job[1], job[-1])))
     rp.sweep([sc], "a4", root=tmp_path, workers=1, progress=False, checkpoint=True)
     assert seen == [("a4", False)]
+
+
+def test_the_clock_row_round_trips_and_reads_rows_without_the_reflection_count():
+    from porosph.sph import clock
+    row = clock.pack(0.0125, 812, 1.5e-6, 214, 7)
+    assert clock.unpack(row) == dict(t=0.0125, steps=812, dt=1.5e-6, builds=214,
+                                     reflections=7)
+    assert clock.unpack(clock.pack(0.0, 0, 1e-6, 1, None))["reflections"] is None
+    old = clock.unpack(row[:4])  # written before the count existed
+    assert old["reflections"] is None and old["steps"] == 812

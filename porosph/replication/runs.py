@@ -170,6 +170,7 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
     status 'unfinished' and no outcome -- never into the tier records, which hold only
     decided runs.  Also kept: the projectile's closing speed on the target along the axis
     (positive: approaching), which says which way an undecided contact was heading."""
+    from ..sph import clock
     from ..sph.diagnostics import e_diss_max
     from ..sph.particles import PROJECTILE, TARGET
     version = tier_version(tier, physics_version)
@@ -178,7 +179,8 @@ def keep_unfinished(sc: Scenario, tier: str, root: Path | None = None,
         raise FileNotFoundError(f"no checkpoint of {sc.name} at tier {tier}: {ck}")
     with np.load(ck) as z:
         loop = json.loads(str(z["loop"]))
-        t, steps, _, builds = (float(c) for c in z["clock"][:4])  # (then reflections)
+        c = clock.unpack(z["clock"])
+        t, steps, builds = c["t"], c["steps"], c["builds"]
         v, m, body = z["P_v"], z["P_m"], z["P_body"]
     # the whole bodies' masses (a quarter tier's checkpoint holds a quarter of them)
     images = 4 if tier_geometry(tier) == "quarter" else 1

@@ -18,7 +18,7 @@ from dataclasses import fields
 import numba as nb
 import numpy as np
 
-from . import artificial_stress, correction, equations
+from . import artificial_stress, clock, correction, equations
 from .. import physics
 from . import diagnostics as dg
 from .kernels import SUPPORT, kernel_id, smoothing_lengths
@@ -358,8 +358,8 @@ class Integrator:
         d = {f"P_{f.name}": getattr(self.P, f.name) for f in fields(self.P)}
         d.update({k: getattr(self, k) for k in self._RATES})
         d["x_built"] = self.nlist.x_built
-        d["clock"] = np.array([self.t, self.steps, self.dt, self.nlist.builds,
-                               -1 if self.reflections is None else self.reflections], float)
+        d["clock"] = clock.pack(self.t, self.steps, self.dt, self.nlist.builds,
+                                self.reflections)
         if self._lag_ready:  # correction_lag: the matrices the next evaluation uses
             d["C_lagged"] = self._C
         return d
@@ -376,10 +376,10 @@ class Integrator:
             setattr(self, k, np.ascontiguousarray(d[k]))
 
     def _restore_clock(self, d) -> None:
-        t, steps, dt, builds = (float(c) for c in d["clock"][:4])
-        self.t, self.steps, self.dt, self.nlist.builds = t, int(steps), dt, int(builds)
-        n = int(d["clock"][4]) if len(d["clock"]) > 4 else -1  # -1: written without it
-        self.reflections = n if n >= 0 else (None if self.mirror_axes else 0)
+        c = clock.unpack(d["clock"])
+        self.t, self.steps, self.dt, self.nlist.builds = c["t"], c["steps"], c["dt"], c["builds"]
+        n = c["reflections"]  # unknown in a mirror solver's old checkpoint, else 0 or the count
+        self.reflections = n if n is not None else (None if self.mirror_axes else 0)
 
     def restore_state(self, d) -> None:
         """Continue from :meth:`checkpoint_state` (the same scene and settings)."""
