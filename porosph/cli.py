@@ -298,8 +298,8 @@ def _add_pipeline(sub):
     st.add_argument("name", choices=("timestep", "dissipation", "paper-spacing"))
     st.add_argument("--workers", type=int, default=2, help="parallel runs (default 2)")
     st.add_argument("--threads", type=int, default=2, help="paper-spacing: threads (default 2)")
-    st.add_argument("--keep-unfinished", action="store_true", help="paper-spacing: write "
-                    "undecided runs' checkpoints as committable 'unfinished' records")
+    st.add_argument("--keep-unfinished", action="store_true", help="paper-spacing, dissipation: "
+                    "write undecided runs' checkpoints as committable 'unfinished' records")
     st.set_defaults(func=cmd_study)
 
 
@@ -443,11 +443,12 @@ def cmd_study(args) -> int:
     from . import checks
     for name in ("workers", "threads"):
         checks.whole(name, getattr(args, name), 1)
-    if args.keep_unfinished and args.name != "paper-spacing":
-        raise ValueError("--keep-unfinished applies to the paper-spacing study only")
+    if args.keep_unfinished and args.name == "timestep":
+        raise ValueError("--keep-unfinished applies to the paper-spacing and dissipation studies")
     from .replication import dissipation, paper_spacing, timestep
     if args.keep_unfinished:
-        kept = paper_spacing.keep_unfinished_runs()
+        kept = (paper_spacing if args.name == "paper-spacing" else dissipation
+                ).keep_unfinished_runs()
         print(f"porosph study: kept {len(kept)} unfinished run(s): "
               + ", ".join(r["name"] for r in kept))
     elif args.name == "paper-spacing":

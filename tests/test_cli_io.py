@@ -98,8 +98,12 @@ def test_study_command_refuses_bad_options_before_any_run(monkeypatch, capsys):
     monkeypatch.setattr(dissipation, "run_study", lambda **k: pytest.fail("ran"))
     assert cli.main(["study", "dissipation", "--workers", "0"]) == 2
     assert "workers" in capsys.readouterr().err
-    assert cli.main(["study", "dissipation", "--keep-unfinished"]) == 2
-    assert "paper-spacing study only" in capsys.readouterr().err
+    assert cli.main(["study", "timestep", "--keep-unfinished"]) == 2
+    assert "paper-spacing and dissipation studies" in capsys.readouterr().err
+    monkeypatch.setattr(dissipation, "keep_unfinished_runs",
+                        lambda: [dict(name="10cm-6cm-35%-25.37m/s")])
+    assert cli.main(["study", "dissipation", "--keep-unfinished"]) == 0
+    assert "kept 1 unfinished run(s): 10cm-6cm-35%-25.37m/s" in capsys.readouterr().out
     monkeypatch.setattr(paper_spacing, "keep_unfinished_runs",
                         lambda: [dict(name="10cm-6cm-35%-12.25m/s")])
     assert cli.main(["study", "paper-spacing", "--keep-unfinished"]) == 0

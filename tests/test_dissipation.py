@@ -4,7 +4,7 @@ import pytest
 
 from porosph.physics import frozen_settings
 from porosph.replication import dissipation as d
-from porosph.replication.published import Bracket
+from porosph.replication.published import Bracket, Scenario
 
 
 def test_every_variant_is_a_valid_setting_changing_one_field():
@@ -171,3 +171,28 @@ def test_reference_fall_is_from_the_study_tier_to_the_finest_bisected(monkeypatc
     assert (f["coarse"], f["fine"], f["fine_mm"], f["fall"]) == (20.87, 10.75, 2.6, 10.12)
     monkeypatch.setattr(ts, "reference_ladder", lambda: [row("q1", 2.6, 5, 10.75)])
     assert d.reference_fall() is None
+
+
+def test_a_variants_checkpoint_is_kept_as_an_unfinished_record_of_that_variant(
+        tmp_path, monkeypatch):
+    import numpy as np
+
+    import porosph.replication.runs as runs
+    from porosph.replication.records import record_path, unfinished_root
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    sc = Scenario(0.35, 0.10, 0.06, 25.37)
+    ck = record_path(sc, d.TIER, d.variant_root("h1.5"), d.BASE_VERSION).with_suffix(
+        ".ckpt.npz")
+    ck.parent.mkdir(parents=True)
+    np.savez(ck, x=np.zeros(1))
+    # a checkpoint of a configuration outside the study is not the study's
+    np.savez(ck.with_name("8cm-6cm-35pc-12ms_d7.8mm.ckpt.npz"), x=np.zeros(1))
+    assert d.pending_checkpoints() == [("h1.5", d.TIER, sc)]
+    kept = []
+    monkeypatch.setattr(runs, "keep_unfinished", lambda sc, tier, **k: kept.append(
+        (sc, tier, k)) or {})
+    d.keep_unfinished_runs()
+    (sc_, tier, k), = kept
+    assert (sc_, tier, k["root"], k["physics_version"]) == (
+        sc, d.TIER, d.variant_root("h1.5"), d.BASE_VERSION)
+    assert k["out_root"] == unfinished_root() / "dissipation" / "h1.5"

@@ -275,6 +275,40 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
                             physics_version=BASE_VERSION, step=2 * tol)
 
 
+def pending_checkpoints() -> list[tuple[str | None, str, Scenario]]:
+    """(variant, tier, scenario) of the study's runs with a checkpoint beside their absent
+    record, at the study's and the re-measure tier (variant None: the frozen setting's, in
+    the tier records)."""
+    from .paper_spacing import scenarios_named
+    from .records import record_path
+    from .tiers import tier_scenario
+    configs = [*FAMILIES.values(), *dict.fromkeys(sc.config for sc in DROP_SCENES)]
+    out = []
+    for variant in (None, *VARIANTS):
+        root = None if variant is None else variant_root(variant)
+        for tier in (TIER, FINER_TIER):
+            probe = tier_scenario(Scenario(*configs[0], 1.0), tier)
+            for ck in sorted(record_path(probe, tier, root, BASE_VERSION).parent
+                             .glob("*.ckpt.npz")):
+                name = ck.name[:-len(".ckpt.npz")]
+                out += [(variant, tier, sc) for c in configs
+                        for sc in scenarios_named(c, name, tier, BASE_VERSION)]
+    return out
+
+
+def keep_unfinished_runs() -> list[dict]:
+    """``runs.keep_unfinished`` for every pending checkpoint of the study (a variant's
+    under data/study/unfinished/dissipation/<variant>): what those runs showed, as records
+    a session can commit before its machine goes."""
+    from .records import unfinished_root
+    from .runs import keep_unfinished
+    return [keep_unfinished(sc, tier, root=None if v is None else variant_root(v),
+                            out_root=None if v is None
+                            else unfinished_root() / "dissipation" / v,
+                            physics_version=BASE_VERSION)
+            for v, tier, sc in pending_checkpoints()]
+
+
 #: (family or drop scenes, variant) in the order they run: the stickiest family first
 STUDY = tuple((f, v) for v in VARIANTS for f in ("10cm-6cm-25%", "10cm-6cm-15%",
                                                   "10cm-6cm-35%", "drop"))

@@ -123,11 +123,11 @@ def pending_checkpoints(jobs=JOBS, rungs=RUNGS) -> list[tuple[str, Scenario]]:
                                VERSION).parent
             for ck in sorted(root.glob("*.ckpt.npz")):
                 name = ck.name[:-len(".ckpt.npz")]
-                out.extend((tier, sc) for sc in _scenarios_named(config, name, tier))
+                out.extend((tier, sc) for sc in scenarios_named(config, name, tier))
     return out
 
 
-def _scenarios_named(config, name: str, tier: str) -> list[Scenario]:
+def scenarios_named(config, name: str, tier: str, version: int = VERSION) -> list[Scenario]:
     """The ``tier`` scenario of ``config`` whose record file is ``name`` (.json), if any."""
     from .tiers import tier_scenario
     import re
@@ -135,7 +135,7 @@ def _scenarios_named(config, name: str, tier: str) -> list[Scenario]:
     if not m:
         return []
     sc = tier_scenario(Scenario(*config, float(m.group(1))), tier)
-    return [sc] if record_path(sc, tier, None, VERSION).name == name + ".json" else []
+    return [sc] if record_path(sc, tier, None, version).name == name + ".json" else []
 
 
 def keep_unfinished_runs(jobs=JOBS) -> list[dict]:
