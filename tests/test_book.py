@@ -207,6 +207,11 @@ def test_findings_boxes_match_the_committed_records():
     finer = dissipation.table(tier=dissipation.FINER_TIER)
     assert dis[-1] == json.loads(json.dumps(dict(rows=dissipation.table(), finer=finer,
                                                  drop=dissipation.drop_table())))
+    sml = book.stamps(_page("fidelity_studies"), "smoothing_length")
+    assert sml, "the studies page records no smoothing-length stamp"
+    rows = dissipation.smoothing_length_series()
+    assert sml[-1] == json.loads(json.dumps(dict(rows=rows,
+                                                 pairs=dissipation.same_h_pairs(rows))))
     perf = book.stamps(_page("performance"), "performance")
     assert perf, "the performance page records no stamp"
     assert perf[-1] == json.loads(json.dumps(findings.performance()))

@@ -196,3 +196,18 @@ def test_a_variants_checkpoint_is_kept_as_an_unfinished_record_of_that_variant(
     assert (sc_, tier, k["root"], k["physics_version"]) == (
         sc, d.TIER, d.variant_root("h1.5"), d.BASE_VERSION)
     assert k["out_root"] == unfinished_root() / "dissipation" / "h1.5"
+
+
+def test_the_smoothing_length_series_puts_each_threshold_at_its_h(monkeypatch):
+    br = {("x3", None): Bracket(17.5, 18.5), ("q2", None): Bracket(14.0, 15.0),
+          ("x3", "h1.0"): Bracket(15.5, 16.5), ("q2", "h1.5"): Bracket(15.0, 16.0)}
+    monkeypatch.setattr(d, "family_bracket",
+                        lambda f, v, tier=d.TIER: br.get((tier, v), Bracket(None, 12.0))
+                        if f == "10cm-6cm-35%" else Bracket(None, None))
+    rows = d.smoothing_length_series()
+    got = {(r["tier"], r["h_factor"]): (r["h_mm"], r["v_th"]) for r in rows}
+    assert got == {("x3", 1.2): (9.36, 18.0), ("q2", 1.2): (6.24, 14.5),
+                   ("x3", 1.0): (7.8, 16.0), ("q2", 1.5): (7.8, 15.5)}
+    # 7.8 mm at h = 1.0 spacing and 5.2 mm at 1.5 spacings share h = 7.8 mm
+    assert d.same_h_pairs(rows) == [dict(family="10cm-6cm-35%", h_mm=7.8, fine="q2",
+                                         coarse="x3", dv_th=-0.5, err=1.0)]

@@ -152,3 +152,19 @@ def test_tornado_draws_each_variants_shift_and_the_gap_to_the_paper():
     assert (x0, x0 + w) == (pytest.approx(-8.0), pytest.approx(-7.0))
     assert [t.get_text() for t in a.get_yticklabels()] == ["h1.0", "av_support"]
     assert a.get_xlim()[1] > 1.0  # the one-sided point (grows at 19.0: +1.0) is on the axes
+
+
+def test_smoothing_length_figure_has_a_panel_per_family_and_a_point_per_threshold():
+    import matplotlib
+    matplotlib.use("Agg")
+    from porosph.replication.published import Bracket
+    from porosph.report.plotting import smoothing_length_figure
+    rows = [dict(family=f, spacing_mm=dx, h_factor=hf, h_mm=hf * dx, v_th=v, err=0.5)
+            for f, dx, hf, v in (("A", 7.8, 1.2, 18.0), ("A", 5.2, 1.5, 16.0),
+                                 ("B", 7.8, 1.0, 9.0))]
+    fig = smoothing_length_figure(rows, {"A": Bracket(10.0, 11.0)})
+    axes = [a for a in fig.axes if a.get_visible()]
+    assert [a.get_title() for a in axes] == ["A", "B"]
+    assert len(axes[0].containers) == 2 and len(axes[1].containers) == 1  # error bars
+    assert len(axes[0].patches) == 1  # the paper's band
+    assert axes[0].get_xlabel() == "smoothing length h [mm]"

@@ -219,6 +219,52 @@ def reference_fall() -> dict | None:
                 fall=round(at[0]["v_th"] - fine["v_th"], 2))
 
 
+#: the spacings of the smoothing-length series, coarsest first
+SERIES_TIERS = ("x4", "x3", "q2", "q1")
+
+
+def smoothing_length_series() -> list[dict]:
+    """Per family, every two-sided threshold of the frozen setting and of the variants that
+    change only h/spacing, at every spacing bisected, with its smoothing length
+    h = h_factor x spacing: whether v_th follows the kernel's physical size or the
+    lattice spacing (the same h reached with another spacing and factor)."""
+    from ..physics import frozen_settings
+    from .tiers import tier_geometry, tier_spacing
+    only_h = [v for v, over in VARIANTS.items() if set(over) == {"h_factor"}]
+    rows = []
+    for fam in FAMILIES:
+        for variant in (None, *only_h):
+            hf = frozen_settings(BASE_VERSION, **VARIANTS.get(variant, {})).h_factor
+            for tier in SERIES_TIERS:
+                b = family_bracket(fam, variant, tier)
+                if b.v_th is None:
+                    continue
+                dx = 1e3 * tier_spacing(tier)
+                rows.append(dict(family=fam, variant=variant or f"frozen (v{BASE_VERSION})",
+                                 tier=tier, geometry=tier_geometry(tier),
+                                 spacing_mm=round(dx, 3),
+                                 h_factor=hf, h_mm=round(hf * dx, 3), v_th=b.v_th,
+                                 err=b.err))
+    return rows
+
+
+def same_h_pairs(rows) -> list[dict]:
+    """Pairs of :func:`smoothing_length_series` rows of one family at the same smoothing
+    length from two spacings: the finer spacing's v_th minus the coarser's, with the two
+    half-widths summed (a difference within it: v_th follows h, not the spacing)."""
+    out = []
+    for i, a in enumerate(rows):
+        for b in rows[i + 1:]:
+            if (a["family"] == b["family"] and abs(a["h_mm"] - b["h_mm"]) < 1e-6
+                    and a["spacing_mm"] != b["spacing_mm"]):
+                fine, coarse = sorted((a, b), key=lambda r: r["spacing_mm"])
+                out.append(dict(family=a["family"], h_mm=a["h_mm"],
+                                fine=fine["tier"], coarse=coarse["tier"],
+                                dv_th=round(fine["v_th"] - coarse["v_th"], 2),
+                                err=round(fine["err"] + coarse["err"], 2)))
+    return out
+
+
 #: the re-measure tier of a variant that moves a family by more than 1 m/s: 5.2 mm in
 #: quarter symmetry (every variant has a quarter form)
 FINER_TIER = "q2"

@@ -450,3 +450,36 @@ def tornado_figure(rows, paper: dict):
     axes[0][0].legend(fontsize=8, loc="lower left")
     fig.tight_layout()
     return fig
+
+
+def smoothing_length_figure(rows, paper: dict):
+    """One panel per family of replication.dissipation.smoothing_length_series() rows: v_th
+    against the smoothing length h, one colour per lattice spacing and one marker per
+    h/spacing, the paper's bracket as a band.  Points at one h from different spacings
+    that agree say the threshold follows the kernel's size, not the spacing."""
+    import matplotlib.pyplot as plt
+    fams = list(dict.fromkeys(r["family"] for r in rows))
+    fig, axes = plt.subplots(1, max(len(fams), 1), figsize=(3.8 * max(len(fams), 1), 3.6),
+                             squeeze=False)
+    spacings = sorted({r["spacing_mm"] for r in rows}, reverse=True)
+    markers = {1.0: "v", 1.2: "o", 1.5: "^"}
+    for ax, fam in zip(axes[0], fams):
+        pb = paper.get(fam)
+        if pb is not None and pb.v_th is not None:
+            ax.axhspan(pb.v_th - (pb.err or 0), pb.v_th + (pb.err or 0), color="0.8",
+                       label="paper (2.6 mm)")
+        for r in (r for r in rows if r["family"] == fam):
+            k = spacings.index(r["spacing_mm"])
+            ax.errorbar(r["h_mm"], r["v_th"], yerr=r["err"], fmt=markers.get(r["h_factor"], "s"),
+                        color=f"C{k}", capsize=3, ms=7)
+        ax.set_title(fam, fontsize=10)
+        ax.set_xlabel("smoothing length h [mm]")
+    axes[0][0].set_ylabel("v_th [m/s]")
+    handles = [plt.Line2D([], [], color=f"C{k}", marker="o", ls="", label=f"Δ = {dx:g} mm")
+               for k, dx in enumerate(spacings)]
+    handles += [plt.Line2D([], [], color="k", marker=m, ls="", label=f"h = {f:g} Δ")
+                for f, m in markers.items() if any(r["h_factor"] == f for r in rows)]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8,
+               frameon=False)
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return fig
