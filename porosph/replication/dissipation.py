@@ -325,21 +325,11 @@ def pending_checkpoints() -> list[tuple[str | None, str, Scenario]]:
     """(variant, tier, scenario) of the study's runs with a checkpoint beside their absent
     record, at the study's and the re-measure tier (variant None: the frozen setting's, in
     the tier records)."""
-    from .paper_spacing import scenarios_named
-    from .records import record_path
-    from .tiers import tier_scenario
+    from .records import pending_scenarios
     configs = [*FAMILIES.values(), *dict.fromkeys(sc.config for sc in DROP_SCENES)]
-    out = []
-    for variant in (None, *VARIANTS):
-        root = None if variant is None else variant_root(variant)
-        for tier in (TIER, FINER_TIER):
-            probe = tier_scenario(Scenario(*configs[0], 1.0), tier)
-            for ck in sorted(record_path(probe, tier, root, BASE_VERSION).parent
-                             .glob("*.ckpt.npz")):
-                name = ck.name[:-len(".ckpt.npz")]
-                out += [(variant, tier, sc) for c in configs
-                        for sc in scenarios_named(c, name, tier, BASE_VERSION)]
-    return out
+    return [(v, tier, sc) for v in (None, *VARIANTS) for tier in (TIER, FINER_TIER)
+            for sc in pending_scenarios(tier, configs, None if v is None else variant_root(v),
+                                        BASE_VERSION)]
 
 
 def keep_unfinished_runs() -> list[dict]:

@@ -13,7 +13,7 @@ into committable ``unfinished`` records before a machine is given back.
 from __future__ import annotations
 
 from .published import Bracket, Scenario, published_brackets
-from .records import lattice_bracket, record_path
+from .records import lattice_bracket
 
 VERSION = 5
 TIER = "q1"
@@ -115,27 +115,10 @@ def run_campaign(jobs=JOBS, threads: int = 2, progress: bool = True,
 def pending_checkpoints(jobs=JOBS, rungs=RUNGS) -> list[tuple[str, Scenario]]:
     """(tier, scenario) of the campaign's runs with a checkpoint beside their (absent)
     record: runs started and not decided, at every rung."""
-    from .tiers import tier_scenario
-    out = []
-    for tier in [_check_rung(t) for t in rungs]:
-        for _, config in check_jobs(jobs):
-            root = record_path(tier_scenario(Scenario(*config, 1.0), tier), tier, None,
-                               VERSION).parent
-            for ck in sorted(root.glob("*.ckpt.npz")):
-                name = ck.name[:-len(".ckpt.npz")]
-                out.extend((tier, sc) for sc in scenarios_named(config, name, tier))
-    return out
-
-
-def scenarios_named(config, name: str, tier: str, version: int = VERSION) -> list[Scenario]:
-    """The ``tier`` scenario of ``config`` whose record file is ``name`` (.json), if any."""
-    from .tiers import tier_scenario
-    import re
-    m = re.search(r"-([0-9.]+)ms_", name)
-    if not m:
-        return []
-    sc = tier_scenario(Scenario(*config, float(m.group(1))), tier)
-    return [sc] if record_path(sc, tier, None, version).name == name + ".json" else []
+    from .records import pending_scenarios
+    configs = list(dict.fromkeys(config for _, config in check_jobs(jobs)))
+    return [(tier, sc) for tier in [_check_rung(t) for t in rungs]
+            for sc in pending_scenarios(tier, configs, None, VERSION)]
 
 
 def keep_unfinished_runs(jobs=JOBS) -> list[dict]:

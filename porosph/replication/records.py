@@ -64,6 +64,23 @@ def record_path(sc: Scenario, tier: str, root: Path | None = None,
     return record_dir(tier, root, physics_version) / (sc.stem(tier_spacing(tier)) + ".json")
 
 
+def pending_scenarios(tier: str, configs, root: Path | None = None,
+                      physics_version: int | None = None) -> list[Scenario]:
+    """The ``tier`` scenarios of ``configs`` with a checkpoint (<record>.ckpt.npz) and no
+    record under ``root``: runs started and not decided."""
+    import re
+    from .tiers import tier_scenario
+    out = []
+    for ck in sorted(record_dir(tier, root, physics_version).glob("*.ckpt.npz")):
+        name = ck.name[:-len(".ckpt.npz")]
+        m = re.search(r"-([0-9.]+)ms_", name)
+        for c in configs if m else ():
+            sc = tier_scenario(Scenario(*c, float(m.group(1))), tier)
+            if record_path(sc, tier, root, physics_version).name == name + ".json":
+                out.append(sc)
+    return out
+
+
 def record_problem(rec) -> str | None:
     """Why a parsed record cannot be used as a result (None: it can).  A record is an
     object with a valid ``scenario``; status 'ok' also needs the outcome fields."""
