@@ -66,8 +66,8 @@ def record_path(sc: Scenario, tier: str, root: Path | None = None,
 
 def pending_scenarios(tier: str, configs, root: Path | None = None,
                       physics_version: int | None = None) -> list[Scenario]:
-    """The ``tier`` scenarios of ``configs`` with a checkpoint (<record>.ckpt.npz) and no
-    record under ``root``: runs started and not decided."""
+    """The ``tier`` scenarios of ``configs`` with a checkpoint (<record>.ckpt.npz) under
+    ``root``: runs started and not decided (a run removes its checkpoint when it ends)."""
     import re
     from .tiers import tier_scenario
     out = []
