@@ -65,6 +65,15 @@ def variant_root(variant: str):
     return study_root(f"dissipation/{check_variant(variant)}")
 
 
+def _root_of(variant: str | None):
+    """Where a variant's runs go (None: the frozen setting's, the tier records)."""
+    return None if variant is None else variant_root(variant)
+
+
+def _settings_of(variant: str | None):
+    return None if variant is None else VARIANTS[check_variant(variant)]
+
+
 def frozen_records(tier: str = TIER) -> dict:
     """The frozen setting's records at a tier (v5's, with the time-step study's runs of
     the same numerics)."""
@@ -110,8 +119,7 @@ def run_drop_scenes(variant: str | None, threads: int = 1,
     """The drop scenes under a variant (None: the frozen setting, into the tier records);
     recorded runs are reused."""
     from .runs import run_scenario
-    root = None if variant is None else variant_root(variant)
-    settings = None if variant is None else VARIANTS[variant]
+    root, settings = _root_of(variant), _settings_of(variant)
     have = records(variant)
     return [have.get(sc) or run_scenario(sc, TIER, root, threads, settings=settings,
                                          checkpoint=checkpoint, physics_version=BASE_VERSION)
@@ -314,10 +322,9 @@ def bisect_finer(family: str, variant: str | None, tol: float = 0.5, threads: in
         return done
     seed = finer_seed(family, variant, tol)
     return bisect_threshold(FAMILIES[family], FINER_TIER, tol=tol,
-                            root=None if variant is None else variant_root(variant),
-                            bracket=seed, max_runs=max_runs, threads=threads,
-                            checkpoint=checkpoint,
-                            settings=None if variant is None else VARIANTS[variant],
+                            root=_root_of(variant), bracket=seed, max_runs=max_runs,
+                            threads=threads, checkpoint=checkpoint,
+                            settings=_settings_of(variant),
                             physics_version=BASE_VERSION, step=2 * tol)
 
 
@@ -328,8 +335,7 @@ def pending_checkpoints() -> list[tuple[str | None, str, Scenario]]:
     from .records import pending_scenarios
     configs = [*FAMILIES.values(), *dict.fromkeys(sc.config for sc in DROP_SCENES)]
     return [(v, tier, sc) for v in (None, *VARIANTS) for tier in (TIER, FINER_TIER)
-            for sc in pending_scenarios(tier, configs, None if v is None else variant_root(v),
-                                        BASE_VERSION)]
+            for sc in pending_scenarios(tier, configs, _root_of(v), BASE_VERSION)]
 
 
 def keep_unfinished_runs() -> list[dict]:
@@ -338,7 +344,7 @@ def keep_unfinished_runs() -> list[dict]:
     a session can commit before its machine goes."""
     from .records import unfinished_root
     from .runs import keep_unfinished
-    return [keep_unfinished(sc, tier, root=None if v is None else variant_root(v),
+    return [keep_unfinished(sc, tier, root=_root_of(v),
                             out_root=None if v is None
                             else unfinished_root() / "dissipation" / v,
                             physics_version=BASE_VERSION)
