@@ -60,18 +60,18 @@ def test_an_out_whose_record_path_is_a_directory_is_refused_before_the_run(tmp_p
 
 
 def test_ctrl_c_and_broken_pipes_are_one_line(monkeypatch, capsys):
-    import porosph.cli as cli
+    import porosph.cli.pipeline as commands
 
     def interrupted(args):
         raise KeyboardInterrupt
-    monkeypatch.setattr(cli, "cmd_compare", interrupted)
+    monkeypatch.setattr(commands, "cmd_compare", interrupted)
     assert main(["compare"]) == 130
     err = capsys.readouterr().err.strip()
     assert "interrupted" in err and "\n" not in err
 
     def broken(args):
         raise BrokenPipeError
-    monkeypatch.setattr(cli, "cmd_compare", broken)
+    monkeypatch.setattr(commands, "cmd_compare", broken)
     assert main(["compare"]) == 0
 
 
