@@ -18,7 +18,7 @@ from dataclasses import fields
 import numba as nb
 import numpy as np
 
-from . import artificial_stress, clock, correction, equations
+from . import artificial_stress, clock, correction, equations, updates
 from .. import physics
 from . import diagnostics as dg
 from .kernels import SUPPORT, kernel_id, smoothing_lengths
@@ -76,35 +76,6 @@ def _project(x, v, m, rho, rho_ref, k_ref, s_in, rho_s, s_out, mu, D, csig, sigm
         if av_bulk:
             c = math.sqrt(k_ref[i] / rho_ref[i])
         equations.pack_row(D, i, x, v, m, rho, p, s_out, c)
-
-
-@nb.njit(parallel=True, cache=True)
-def _kick(v, acc, rho, drho, s, ds, us, dus, ua, dua, dt):
-    for i in nb.prange(v.shape[0]):
-        for q in range(3):
-            v[i, q] += dt * acc[i, q]
-        rho[i] += dt * drho[i]
-        for q in range(6):
-            s[i, q] += dt * ds[i, q]
-        us[i] += dt * dus[i]
-        ua[i] += dt * dua[i]
-
-
-@nb.njit(parallel=True, cache=True)
-def _drift(x, v, dt):
-    for i in nb.prange(x.shape[0]):
-        for q in range(3):
-            x[i, q] += dt * v[i, q]
-
-
-@nb.njit(parallel=True, cache=True)
-def _predict(v, acc, rho, drho, s, ds, dt, v_p, rho_p, s_p):
-    for i in nb.prange(v.shape[0]):
-        for q in range(3):
-            v_p[i, q] = v[i, q] + dt * acc[i, q]
-        rho_p[i] = rho[i] + dt * drho[i]
-        for q in range(6):
-            s_p[i, q] = s[i, q] + dt * ds[i, q]
 
 
 @nb.njit(parallel=True, cache=True)
@@ -435,16 +406,16 @@ class Integrator:
             return self._step_heun(dt)
         P = self.P
         half = 0.5 * dt
-        _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
-              P.u_av, self.dua, half)
-        _drift(P.x, P.v, dt)
+        updates.kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+                     P.u_av, self.dua, half)
+        updates.drift(P.x, P.v, dt)
         self._maybe_rebuild()
         P = self.P
-        _predict(P.v, self.acc, P.rho, self.drho, P.s, self.ds, half,
-                 self._v_p, self._rho_p, self._s_p)
+        updates.predict(P.v, self.acc, P.rho, self.drho, P.s, self.ds, half,
+                        self._v_p, self._rho_p, self._s_p)
         self._evaluate(self._v_p, self._rho_p, self._s_p)
-        _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
-              P.u_av, self.dua, half)
+        updates.kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+                     P.u_av, self.dua, half)
         self._commit_state()
         self.t += dt
         self.steps += 1
@@ -462,16 +433,16 @@ class Integrator:
             setattr(self, name, a.copy())
         self._carried = self._HEUN  # permuted with the particles if the list is rebuilt
         try:
-            _drift(P.x, P.v, dt)
-            _kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
-                  P.u_av, self.dua, dt)
+            updates.drift(P.x, P.v, dt)
+            updates.kick(P.v, self.acc, P.rho, self.drho, P.s, self.ds, P.u_stress, self.dus,
+                         P.u_av, self.dua, dt)
             self._maybe_rebuild(reflect=False)  # y* and y0 stay on the same side
             P = self.P
             self._evaluate(P.v, P.rho, P.s)
-            _heun_combine(self._h_x, self._h_v, self._h_rho, self._h_s, self._h_us,
-                          self._h_ua, self._h_acc, self._h_drho, self._h_ds, self._h_dus,
-                          self._h_dua, P.v, self.acc, self.drho, self.ds, self.dus,
-                          self.dua, dt, P.x, P.v, P.rho, P.s, P.u_stress, P.u_av)
+            updates.heun_combine(self._h_x, self._h_v, self._h_rho, self._h_s, self._h_us,
+                                 self._h_ua, self._h_acc, self._h_drho, self._h_ds, self._h_dus,
+                                 self._h_dua, P.v, self.acc, self.drho, self.ds, self.dus,
+                                 self.dua, dt, P.x, P.v, P.rho, P.s, P.u_stress, P.u_av)
         finally:
             self._carried = ()
             for name in self._HEUN:
@@ -482,19 +453,3 @@ class Integrator:
         self.steps += 1
         self.dt = dt
         return dt
-
-
-@nb.njit(parallel=True, cache=True)
-def _heun_combine(x0, v0, rho0, s0, us0, ua0, a0, drho0, ds0, dus0, dua0,
-                  v1, a1, drho1, ds1, dus1, dua1, dt, x, v, rho, s, us, ua):
-    """y = y0 + dt/2 (f0 + f*): positions with the mean of v0 and the predicted v."""
-    half = 0.5 * dt
-    for i in nb.prange(x.shape[0]):
-        for q in range(3):
-            x[i, q] = x0[i, q] + half * (v0[i, q] + v1[i, q])
-            v[i, q] = v0[i, q] + half * (a0[i, q] + a1[i, q])
-        rho[i] = rho0[i] + half * (drho0[i] + drho1[i])
-        for q in range(6):
-            s[i, q] = s0[i, q] + half * (ds0[i, q] + ds1[i, q])
-        us[i] = us0[i] + half * (dus0[i] + dus1[i])
-        ua[i] = ua0[i] + half * (dua0[i] + dua1[i])
