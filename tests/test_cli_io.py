@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 import subprocess
 import sys
 
@@ -102,12 +103,18 @@ def test_study_command_refuses_bad_options_before_any_run(monkeypatch, capsys):
     assert "paper-spacing and dissipation studies" in capsys.readouterr().err
     monkeypatch.setattr(dissipation, "keep_unfinished_runs",
                         lambda: [dict(name="10cm-6cm-35%-25.37m/s")])
+    monkeypatch.setattr(dissipation, "remove_superseded",
+                        lambda: [Path("10cm-6cm-25pc-15.25ms_d5.2mm_centred.json")])
     assert cli.main(["study", "dissipation", "--keep-unfinished"]) == 0
-    assert "kept 1 unfinished run(s): 10cm-6cm-35%-25.37m/s" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "kept 1 unfinished run(s): 10cm-6cm-35%-25.37m/s" in out
+    assert "removed 1 a decided run superseded: 10cm-6cm-25pc-15.25ms_d5.2mm_centred" in out
     monkeypatch.setattr(paper_spacing, "keep_unfinished_runs",
                         lambda: [dict(name="10cm-6cm-35%-12.25m/s")])
+    monkeypatch.setattr(paper_spacing, "remove_superseded", lambda: [])
     assert cli.main(["study", "paper-spacing", "--keep-unfinished"]) == 0
-    assert "kept 1 unfinished run(s): 10cm-6cm-35%-12.25m/s" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "kept 1 unfinished run(s): 10cm-6cm-35%-12.25m/s" in out and "removed" not in out
 
 
 def test_the_paper_spacing_study_prints_each_rungs_result(monkeypatch, capsys):

@@ -211,3 +211,27 @@ def test_the_smoothing_length_series_puts_each_threshold_at_its_h(monkeypatch):
     # 7.8 mm at h = 1.0 spacing and 5.2 mm at 1.5 spacings share h = 7.8 mm
     assert d.same_h_pairs(rows) == [dict(family="10cm-6cm-35%", h_mm=7.8, fine="q2",
                                          coarse="x3", dv_th=-0.5, err=1.0)]
+
+
+def test_a_variants_unfinished_record_goes_once_its_run_is_decided(tmp_path, monkeypatch):
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph.replication.records import record_path, unfinished_root
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    done, open_ = (Scenario(0.25, 0.10, 0.06, v) for v in (15.25, 16.75))
+    unf = unfinished_root() / "dissipation" / "av_support"
+    for sc in (done, open_):
+        io.write_json_atomic(record_path(sc, d.FINER_TIER, unf, d.BASE_VERSION),
+                             dict(status="unfinished", t_stop=0.1, scenario=asdict(sc)))
+    io.write_json_atomic(record_path(done, d.FINER_TIER, d.variant_root("av_support"),
+                                     d.BASE_VERSION),
+                         dict(status="ok", growth=True, m1=2.55, m_t=2.10, m_p=0.47,
+                              E_init=1.0, E_diss=0.5, scenario=asdict(done)))
+    # the frozen setting's decided run of the same scenario is not the variant's
+    io.write_json_atomic(record_path(open_, d.FINER_TIER, None, d.BASE_VERSION),
+                         dict(status="ok", growth=False, m1=1.0, m_t=2.10, m_p=0.47,
+                              E_init=1.0, E_diss=0.5, scenario=asdict(open_)))
+    assert d.remove_superseded() == [record_path(done, d.FINER_TIER, unf, d.BASE_VERSION)]
+    assert [p.name for p in sorted((unf / d.FINER_TIER / f"p{d.BASE_VERSION}").iterdir())
+            ] == [record_path(open_, d.FINER_TIER, unf, d.BASE_VERSION).name]

@@ -82,3 +82,22 @@ def test_the_ladder_names_each_configurations_finest_two_sided_tier(monkeypatch)
     assert (row["x4"], row["q2"], row["q1"]) == ("12.19 +- 0.31", "> 7", "-")
     assert (row["finest"], row["paper"], row["config"]) == ("x3", "8.75 +- 1.25",
                                                             "10cm-10cm-35%")
+
+
+def test_the_campaigns_decided_runs_retire_their_unfinished_records(tmp_path, monkeypatch):
+    from dataclasses import asdict
+
+    from porosph import io
+    from porosph.replication.published import Scenario
+    from porosph.replication.records import record_path, results_root, unfinished_root
+    monkeypatch.setenv("POROSPH_DATA", str(tmp_path))
+    done, open_ = (Scenario(0.35, 0.06, 0.06, v, anchor="centred") for v in (8.0, 9.0))
+    for sc in (done, open_):
+        io.write_json_atomic(record_path(sc, ps.TIER, unfinished_root(), ps.VERSION),
+                             dict(status="unfinished", t_stop=0.03, scenario=asdict(sc)))
+    io.write_json_atomic(record_path(done, ps.TIER, results_root(), ps.VERSION),
+                         dict(status="ok", growth=True, m1=1.6, m_t=0.9, m_p=0.9,
+                              E_init=1.0, E_diss=0.5, scenario=asdict(done)))
+    assert ps.remove_superseded() == [record_path(done, ps.TIER, unfinished_root(),
+                                                  ps.VERSION)]
+    assert record_path(open_, ps.TIER, unfinished_root(), ps.VERSION).exists()

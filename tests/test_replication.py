@@ -90,6 +90,29 @@ def test_an_unfinished_record_is_not_shown_once_its_run_is_decided(tmp_path):
     assert rp.unfinished_records("x2", 2, unf, res) == {}
 
 
+def test_superseded_unfinished_records_are_removed_and_the_others_kept(tmp_path):
+    from dataclasses import asdict
+    from porosph import io
+    unf, res = tmp_path / "unfinished", tmp_path / "results"
+    a, b, c = (rp.Scenario(0.35, 0.10, 0.06, v) for v in (12.0, 13.0, 14.0))
+    for sc in (a, b, c):
+        io.write_json_atomic(rp.record_path(sc, "q2", unf, 5),
+                             dict(status="unfinished", t_stop=0.1, scenario=asdict(sc)))
+    io.write_json_atomic(rp.record_path(a, "q2", res, 5),
+                         dict(status="ok", growth=True, m1=4.5, m_t=3.8, m_p=0.6, E_init=1.0,
+                              E_diss=0.5, scenario=asdict(a)))
+    io.write_json_atomic(rp.record_path(b, "q2", res, 5),
+                         dict(status="failed", error="x", scenario=asdict(b)))
+    # another physics version's decided run does not supersede this version's state
+    io.write_json_atomic(rp.record_path(c, "q2", res, 3),
+                         dict(status="ok", growth=False, m1=3.0, m_t=3.8, m_p=0.6,
+                              E_init=1.0, E_diss=0.5, scenario=asdict(c)))
+    gone = rp.records.remove_superseded_unfinished("q2", 5, unf, res)
+    assert gone == [rp.record_path(a, "q2", unf, 5)] and not gone[0].exists()
+    assert set(rp.unfinished_records("q2", 5, unf, res)) == {b, c}
+    assert rp.records.remove_superseded_unfinished("q2", 5, unf, res) == []
+
+
 def test_axisym_tier_records_and_geometry_agreement(tmp_path):
     """The same scenarios through the 3-D and the axisymmetric tier: records in their own
     directories, scenes of the right geometry, outcomes compared scenario by scenario."""

@@ -232,10 +232,13 @@ def cmd_study(args) -> int:
         raise ValueError("--keep-unfinished applies to the paper-spacing and dissipation studies")
     from ..replication import dissipation, paper_spacing, timestep
     if args.keep_unfinished:
-        kept = (paper_spacing if args.name == "paper-spacing" else dissipation
-                ).keep_unfinished_runs()
+        study = paper_spacing if args.name == "paper-spacing" else dissipation
+        gone = study.remove_superseded()
+        kept = study.keep_unfinished_runs()
         print(f"porosph study: kept {len(kept)} unfinished run(s): "
-              + ", ".join(r["name"] for r in kept))
+              + ", ".join(r["name"] for r in kept)
+              + (f"; removed {len(gone)} a decided run superseded: "
+                 + ", ".join(p.stem for p in gone) if gone else ""))
     elif args.name == "paper-spacing":
         for claim, config, tier, res in paper_spacing.run_campaign(threads=args.threads):
             print(f"{claim} {config} {tier}: v_th {res['v_th']} +- {res['err']}")

@@ -338,17 +338,29 @@ def pending_checkpoints() -> list[tuple[str | None, str, Scenario]]:
             for sc in pending_scenarios(tier, configs, _root_of(v), BASE_VERSION)]
 
 
+def _unfinished_of(variant: str | None):
+    """Where a variant's unfinished records go (None: the default unfinished root)."""
+    from .records import unfinished_root
+    return None if variant is None else unfinished_root() / "dissipation" / variant
+
+
 def keep_unfinished_runs() -> list[dict]:
     """``runs.keep_unfinished`` for every pending checkpoint of the study (a variant's
     under data/study/unfinished/dissipation/<variant>): what those runs showed, as records
     a session can commit before its machine goes."""
-    from .records import unfinished_root
     from .runs import keep_unfinished
-    return [keep_unfinished(sc, tier, root=_root_of(v),
-                            out_root=None if v is None
-                            else unfinished_root() / "dissipation" / v,
+    return [keep_unfinished(sc, tier, root=_root_of(v), out_root=_unfinished_of(v),
                             physics_version=BASE_VERSION)
             for v, tier, sc in pending_checkpoints()]
+
+
+def remove_superseded() -> list:
+    """The study's unfinished records whose run has since been decided, deleted
+    (``records.remove_superseded_unfinished`` per variant and tier); their paths."""
+    from .records import remove_superseded_unfinished
+    return [path for v in (None, *VARIANTS) for tier in (TIER, FINER_TIER)
+            for path in remove_superseded_unfinished(tier, BASE_VERSION, _unfinished_of(v),
+                                                     _root_of(v))]
 
 
 #: (family or drop scenes, variant) in the order they run: the stickiest family first

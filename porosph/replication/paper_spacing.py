@@ -129,6 +129,14 @@ def keep_unfinished_runs(jobs=JOBS) -> list[dict]:
             for tier, sc in pending_checkpoints(jobs)]
 
 
+def remove_superseded(rungs=RUNGS) -> list:
+    """The campaign's unfinished records whose run has since been decided, deleted
+    (``records.remove_superseded_unfinished`` at every rung); their paths."""
+    from .records import remove_superseded_unfinished
+    return [path for tier in [_check_rung(t) for t in rungs]
+            for path in remove_superseded_unfinished(tier, VERSION)]
+
+
 #: the tiers a configuration's ladder shows, coarsest first: full 3-D on the paper's corner
 #: lattice, then the campaign's quarter rungs on the axis-centred one
 LADDER = (*reversed(FULL_3D), *RUNGS)

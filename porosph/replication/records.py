@@ -177,6 +177,21 @@ def unfinished_records(tier: str, physics_version: int | None = None,
                                           physics_version).items() if s not in decided}
 
 
+def remove_superseded_unfinished(tier: str, physics_version: int | None = None,
+                                 root: Path | None = None,
+                                 decided_root: Path | None = None) -> list[Path]:
+    """Delete the unfinished records (under ``root``, as in :func:`unfinished_records`)
+    whose run has since been resumed and decided under ``decided_root``; the deleted
+    paths.  A failed record decides nothing, so its undecided state stays."""
+    version = tier_version(tier, physics_version)
+    kept = unfinished_records(tier, version, root, decided_root)
+    gone = [record_path(s, tier, root or unfinished_root(), version)
+            for s in load_records(tier, root or unfinished_root(), version) if s not in kept]
+    for path in gone:
+        path.unlink()
+    return gone
+
+
 def lattice_records(recs: dict, config, lattice: str = "cubic", anchor: str = "corner",
                     jitter: float = 0.0, rotate_target: float = 0.0,
                     rotate_projectile: float = 0.0) -> dict:
