@@ -46,3 +46,16 @@ def test_every_path_of_the_layout_table_exists():
         base = first[:first.rfind("/", 0, len(first) - 1) + 1]  # the others sit beside it
         for path in [first, *(base + p for p in rest)]:
             assert (ROOT / path).exists(), path
+
+
+def test_every_api_name_the_readme_uses_exists():
+    import importlib
+
+    import porosph
+    from porosph import replication as rp
+    for prefix, mod in (("porosph", porosph), ("rp", rp)):
+        names = set(re.findall(rf"(?<![\w.]){prefix}\.(\w+)", README))
+        assert names, prefix
+        assert {n for n in names if not hasattr(mod, n)} == set(), prefix
+    for mod, name in re.findall(r"^from (porosph[\w.]*) import (\w+)", README, re.M):
+        assert hasattr(importlib.import_module(mod), name), (mod, name)
