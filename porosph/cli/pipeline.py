@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .options import _add_version, _directory
+from .options import add_physics_version, directory
 from .run import check_radii_cm
 
 
@@ -23,21 +23,21 @@ def _add_pipeline(sub):
     p.add_argument("--scheduler", default=None,
                    help="dask.distributed scheduler address ('local' for a LocalCluster)")
     p.add_argument("--max-wall", type=float, default=None, help="per-run wall limit [s]")
-    p.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
+    p.add_argument("--root", type=directory, default=None, help="results root (data/results)")
     p.add_argument("--rerun-failed", action="store_true", help="rerun failed records' scenarios")
     p.add_argument("--full-length", action="store_true", help="growth runs to 1 s (validation)")
     p.add_argument("--checkpoint", action="store_true",
                    help="keep each run's state: a killed sweep resumes mid-run (3-D, quarter)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
-    _add_version(p)
+    add_physics_version(p)
     p.set_defaults(func=cmd_sweep)
     c = sub.add_parser("compare", help="agreement of a tier's records with the tables")
     c.add_argument("--tier", default=["ci"], nargs="+",
                    help="one tier, or several (e.g. x4 a4 a1) for a side-by-side table")
     c.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
-    c.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
-    c.add_argument("--out", type=_directory, default=None, help="directory for the CSV files")
-    _add_version(c)
+    c.add_argument("--root", type=directory, default=None, help="results root (data/results)")
+    c.add_argument("--out", type=directory, default=None, help="directory for the CSV files")
+    add_physics_version(c)
     c.set_defaults(func=cmd_compare)
     bl = sub.add_parser("baseline", help="write the CI baseline from committed records")
     bl.add_argument("--tier", default="ci", help="tier of the records (default ci = x4)")
@@ -46,13 +46,13 @@ def _add_pipeline(sub):
     bl.add_argument("--limit", type=int, default=None, help="first N scenarios of the subset")
     bl.add_argument("--budget-s", type=float, default=None,
                     help="choose the bracketing pairs that fit this wall time on 2 workers")
-    bl.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
-    bl.add_argument("--out", type=_directory, default=None,
+    bl.add_argument("--root", type=directory, default=None, help="results root (data/results)")
+    bl.add_argument("--out", type=directory, default=None,
                     help="baseline file (default data/baselines/<tier>-p<version>.json)")
-    _add_version(bl)
+    add_physics_version(bl)
     bl.set_defaults(func=cmd_baseline)
     ck = sub.add_parser("check", help="re-simulate the CI subset and compare with the baseline")
-    ck.add_argument("--baseline", type=_directory, default=None,
+    ck.add_argument("--baseline", type=directory, default=None,
                     help="one baseline (default: those of the default and of the newest "
                          "physics version in data/baselines/)")
     ck.add_argument("--all", action="store_true", dest="every",
@@ -69,7 +69,7 @@ def _add_pipeline(sub):
     b.add_argument("--tier", default="ci", help="resolution tier (see sweep; default ci)")
     b.add_argument("--geometry", default=None, help="3d | axisym (see sweep)")
     b.add_argument("--tol", type=float, default=0.25, help="half-width of the result [m/s]")
-    b.add_argument("--root", type=_directory, default=None, help="results root (data/results)")
+    b.add_argument("--root", type=directory, default=None, help="results root (data/results)")
     b.add_argument("--lo", type=float, default=None,
                    help="start bracket: a speed expected to grow (default: published)")
     b.add_argument("--hi", type=float, default=None,
@@ -77,7 +77,7 @@ def _add_pipeline(sub):
     b.add_argument("--checkpoint", action="store_true",
                    help="3-D and quarter tiers: checkpoint each run beside its record, so "
                         "a bisection killed mid-run continues that run when started again")
-    _add_version(b)
+    add_physics_version(b)
     b.set_defaults(func=cmd_bisect)
     st = sub.add_parser("study", help="run a study's missing bisections (resumable)")
     st.add_argument("name", choices=("timestep", "dissipation", "paper-spacing"))

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sys
 
-from .options import _directory
+from .options import directory
 
 
 def _add_run(sub):
@@ -37,9 +37,9 @@ def _add_run(sub):
                         "porosph.run.simulation.DecisionRule)")
     p.add_argument("--snapshot-interval", type=float, default=None, metavar="S",
                    help="write HDF5 snapshots (with an XDMF index) every S seconds into --out")
-    p.add_argument("--out", type=_directory, default=None,
+    p.add_argument("--out", type=directory, default=None,
                    help="directory for record and snapshots")
-    p.add_argument("--checkpoint", type=_directory, default=None, metavar="FILE.npz",
+    p.add_argument("--checkpoint", type=directory, default=None, metavar="FILE.npz",
                    help="3-D runs: keep the run's state in FILE (every 10 min and on "
                         "--max-wall); started again with the same FILE, the run continues")
     p.add_argument("--max-wall", type=float, default=None, metavar="S",

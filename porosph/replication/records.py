@@ -171,10 +171,15 @@ def unfinished_records(tier: str, physics_version: int | None = None,
     data/study/unfinished) whose scenario has no decided record yet among the tier's
     records under ``decided_root`` (default data/results): once the run is resumed and
     decided, its older undecided state is no longer shown as a result."""
-    decided = {s for s, r in load_records(tier, decided_root, physics_version).items()
-               if r.get("status") == "ok"}
+    decided = _decided(tier, decided_root, physics_version)
     return {s: r for s, r in load_records(tier, root or unfinished_root(),
                                           physics_version).items() if s not in decided}
+
+
+def _decided(tier: str, root: Path | None, physics_version: int | None) -> set:
+    """The scenarios with an 'ok' record (a failed run decides nothing)."""
+    return {s for s, r in load_records(tier, root, physics_version).items()
+            if r.get("status") == "ok"}
 
 
 def remove_superseded_unfinished(tier: str, physics_version: int | None = None,
@@ -183,10 +188,10 @@ def remove_superseded_unfinished(tier: str, physics_version: int | None = None,
     """Delete the unfinished records (under ``root``, as in :func:`unfinished_records`)
     whose run has since been resumed and decided under ``decided_root``; the deleted
     paths.  A failed record decides nothing, so its undecided state stays."""
-    version = tier_version(tier, physics_version)
-    kept = unfinished_records(tier, version, root, decided_root)
-    gone = [record_path(s, tier, root or unfinished_root(), version)
-            for s in load_records(tier, root or unfinished_root(), version) if s not in kept]
+    version, root = tier_version(tier, physics_version), root or unfinished_root()
+    decided = _decided(tier, decided_root, version)
+    gone = [record_path(s, tier, root, version)
+            for s in load_records(tier, root, version) if s in decided]
     for path in gone:
         path.unlink()
     return gone
