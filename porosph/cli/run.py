@@ -127,17 +127,15 @@ def _check_run_args(args):
         import numba
         checks.whole("--threads", args.threads, 1, numba.config.NUMBA_NUM_THREADS)
     check_out(args.out)
+    stem = record_stem(dict(R_t=args.rt / 100, R_p=args.rp / 100, phi=args.phi, v=args.v,
+                            spacing=args.spacing_mm / 1000))
     if args.out is not None:
-        checks.writable_file("--out (its record)", args.out / (record_stem(dict(
-            R_t=args.rt / 100, R_p=args.rp / 100, phi=args.phi, v=args.v,
-            spacing=args.spacing_mm / 1000)) + ".json"))
+        checks.writable_file("--out (its record)", args.out / (stem + ".json"))
     if args.snapshot_interval is not None and args.out is None:
         raise ValueError("--snapshot-interval needs --out DIR")
     snap = None
     if args.snapshot_interval is not None:
-        snap = args.out / (record_stem(dict(R_t=args.rt / 100, R_p=args.rp / 100,
-                                            phi=args.phi, v=args.v,
-                                            spacing=args.spacing_mm / 1000)) + ".h5")
+        snap = args.out / (stem + ".h5")
     try:
         cls = solver_class(args.geometry, args.device)
     except ValueError as e:
