@@ -96,6 +96,22 @@ def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
     box = fidelity_box(f)
     assert "9.78 ± 0.5 m/s, 3.03 above the paper's" in box
     assert "1.25 below the paper's" in box
+    assert "drop scenes" not in box.split("No setting is frozen")[1]
+    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", settings=8, runs=24, grow=24,
+                                                  phi_max=0.595)))
+    assert "gain mass in 24 of 24 runs over 8 settings (φ_max 0.595)" in box
+
+
+def test_drop_settings_count_only_settings_with_every_scene(monkeypatch):
+    from porosph.replication import dissipation
+    from porosph.replication.studies import findings as sf
+    row = dict(variant="a", growth=True, phi_max=0.57)
+    rows = [row] * 3 + [dict(row, variant="b", growth=False, phi_max=0.6)] * 2
+    monkeypatch.setattr(dissipation, "drop_table", lambda: rows)
+    assert sf.drop_settings() == dict(tier=dissipation.TIER, settings=1, runs=3, grow=3,
+                                      phi_max=0.57)
+    monkeypatch.setattr(dissipation, "drop_table", lambda: [])
+    assert sf.drop_settings() is None
 
 
 def test_the_performance_box_prices_the_quarter_run_against_its_target():

@@ -17,8 +17,9 @@ def _mm(x: float) -> str:
 
 
 def fidelity_box(f: dict) -> str:
-    """Four to five sentences: the reference threshold by spacing per version against the
-    paper, the lattice shift, the energy split's trend and the drop scenes."""
+    """The reference threshold by spacing per version against the paper, the lattice shift,
+    the energy split's trend, the dissipation study's shifts and decision (with its drop
+    scenes over every setting) and the drop scenes at the finest tier."""
     out = []
     for r in f["reference"]:
         v, c, two, fin = r["physics_version"], r["coarsest"], r["finest_two_sided"], r["finest"]
@@ -76,9 +77,13 @@ def fidelity_box(f: dict) -> str:
                    "move it by " + (moved + " m/s" if moved else
                                     "— (no variant bisected yet)") + ".")
     if f.get("dissipation"):
+        ds = f.get("drop_settings")
+        drops = (f" The drop scenes (φ 40–50 %) gain mass in {ds['grow']} of {ds['runs']} runs "
+                 f"over {ds['settings']} settings (φ_max {ds['phi_max']:.3f})." if ds else "")
         out.append("No setting is frozen from this study: the paper states none of these "
                    "choices, and the group code's defaults are a later code's; per family, "
-                   "the span of these thresholds is the systematic range on the verdict page.")
+                   "the span of these thresholds is the systematic range on the verdict page."
+                   + drops)
     d = f["drop"]
     if d:
         out.append(f"The drop at φ ≥ 37 % is absent: at {_mm(d['spacing_mm'])} (v{d['physics_version']}) "

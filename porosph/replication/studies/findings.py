@@ -154,12 +154,28 @@ def dissipation_shifts() -> list[dict]:
     return out
 
 
+def drop_settings() -> dict | None:
+    """The dissipation study's drop scenes over every setting: settings with all scenes
+    run, the runs, how many gain mass, and the largest filling factor any reached."""
+    from .. import dissipation as ds
+    rows = ds.drop_table()
+    full = [v for v in dict.fromkeys(r["variant"] for r in rows)
+            if sum(r["variant"] == v for r in rows) == len(ds.DROP_SCENES)]
+    rows = [r for r in rows if r["variant"] in full]
+    if not rows:
+        return None
+    return dict(tier=ds.TIER, settings=len(full), runs=len(rows),
+                grow=sum(r["growth"] for r in rows),
+                phi_max=round(max(r["phi_max"] or 0.0 for r in rows), 3))
+
+
 def fidelity(versions=(3, 5)) -> dict:
     """Everything the fidelity chapter's box states."""
     paper = published_brackets()[REFERENCE]
     return dict(paper=paper.describe(), reference=reference_by_version(versions),
                 centred_shift=centred_shift_finest(), av_share=av_share_range(energy_split()),
-                drop=drop_at_finest(), dissipation=dissipation_shifts())
+                drop=drop_at_finest(), dissipation=dissipation_shifts(),
+                drop_settings=drop_settings())
 
 
 def baseline_steps(version: int) -> dict | None:
