@@ -100,6 +100,9 @@ def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
     box = fidelity_box(dict(f, drop_settings=dict(tier="x3", settings=8, runs=24, grow=24,
                                                   phi_max=0.595)))
     assert "gain mass in 24 of 24 runs over 8 settings (φ_max 0.595)" in box
+    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", settings=8, runs=24, grow=24,
+                                                  phi_max=None)))
+    assert "over 8 settings." in box and "φ_max" not in box.split("No setting")[1]
 
 
 def test_drop_settings_count_only_settings_with_every_scene(monkeypatch):
@@ -110,6 +113,8 @@ def test_drop_settings_count_only_settings_with_every_scene(monkeypatch):
     monkeypatch.setattr(dissipation, "drop_table", lambda: rows)
     assert sf.drop_settings() == dict(tier=dissipation.TIER, settings=1, runs=3, grow=3,
                                       phi_max=0.57)
+    monkeypatch.setattr(dissipation, "drop_table", lambda: [dict(row, phi_max=None)] * 3)
+    assert sf.drop_settings()["phi_max"] is None
     monkeypatch.setattr(dissipation, "drop_table", lambda: [])
     assert sf.drop_settings() is None
 

@@ -164,9 +164,10 @@ def drop_settings() -> dict | None:
     rows = [r for r in rows if r["variant"] in full]
     if not rows:
         return None
+    phis = [r["phi_max"] for r in rows if r["phi_max"] is not None]
     return dict(tier=ds.TIER, settings=len(full), runs=len(rows),
                 grow=sum(r["growth"] for r in rows),
-                phi_max=round(max(r["phi_max"] or 0.0 for r in rows), 3))
+                phi_max=round(max(phis), 3) if phis else None)
 
 
 def fidelity(versions=(3, 5)) -> dict:
