@@ -97,11 +97,11 @@ def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
     assert "9.78 ± 0.5 m/s, 3.03 above the paper's" in box
     assert "1.25 below the paper's" in box
     assert "drop scenes" not in box.split("No setting is frozen")[1]
-    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", settings=8, runs=24, grow=24,
-                                                  phi_max=0.595)))
-    assert "gain mass in 24 of 24 runs over 8 settings (φ_max 0.595)" in box
-    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", settings=8, runs=24, grow=24,
-                                                  phi_max=None)))
+    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", phi=[0.4, 0.5], settings=8,
+                                                  runs=24, grow=24, phi_max=0.595)))
+    assert "(φ 40–50 %) gain mass in 24 of 24 runs over 8 settings (φ_max 0.595)" in box
+    box = fidelity_box(dict(f, drop_settings=dict(tier="x3", phi=[0.4, 0.5], settings=8,
+                                                  runs=24, grow=24, phi_max=None)))
     assert "over 8 settings." in box and "φ_max" not in box.split("No setting")[1]
 
 
@@ -111,8 +111,10 @@ def test_drop_settings_count_only_settings_with_every_scene(monkeypatch):
     row = dict(variant="a", growth=True, phi_max=0.57)
     rows = [row] * 3 + [dict(row, variant="b", growth=False, phi_max=0.6)] * 2
     monkeypatch.setattr(dissipation, "drop_table", lambda: rows)
-    assert sf.drop_settings() == dict(tier=dissipation.TIER, settings=1, runs=3, grow=3,
-                                      phi_max=0.57)
+    phi = [min(sc.phi for sc in dissipation.DROP_SCENES),
+           max(sc.phi for sc in dissipation.DROP_SCENES)]
+    assert sf.drop_settings() == dict(tier=dissipation.TIER, phi=phi, settings=1, runs=3,
+                                      grow=3, phi_max=0.57)
     monkeypatch.setattr(dissipation, "drop_table", lambda: [dict(row, phi_max=None)] * 3)
     assert sf.drop_settings()["phi_max"] is None
     monkeypatch.setattr(dissipation, "drop_table", lambda: [])

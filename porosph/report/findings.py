@@ -79,8 +79,9 @@ def fidelity_box(f: dict) -> str:
     if f.get("dissipation"):
         ds = f.get("drop_settings")
         phi = f" (φ_max {ds['phi_max']:.3f})" if ds and ds["phi_max"] is not None else ""
-        drops = (f" The drop scenes (φ 40–50 %) gain mass in {ds['grow']} of {ds['runs']} runs "
-                 f"over {ds['settings']} settings{phi}." if ds else "")
+        drops = (f" The drop scenes (φ {100 * ds['phi'][0]:.0f}–{100 * ds['phi'][1]:.0f} %) "
+                 f"gain mass in {ds['grow']} of {ds['runs']} runs over {ds['settings']} "
+                 f"settings{phi}." if ds else "")
         out.append("No setting is frozen from this study: the paper states none of these "
                    "choices, and the group code's defaults are a later code's; per family, "
                    "the span of these thresholds is the systematic range on the verdict page."

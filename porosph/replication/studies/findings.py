@@ -155,17 +155,20 @@ def dissipation_shifts() -> list[dict]:
 
 
 def drop_settings() -> dict | None:
-    """The dissipation study's drop scenes over every setting: settings with all scenes
-    run, the runs, how many gain mass, and the largest filling factor any reached."""
+    """The dissipation study's drop scenes over every setting: their filling factors, the
+    settings with all scenes run, the runs, how many gain mass, and the largest filling
+    factor any reached."""
+    from collections import Counter
     from .. import dissipation as ds
     rows = ds.drop_table()
-    full = [v for v in dict.fromkeys(r["variant"] for r in rows)
-            if sum(r["variant"] == v for r in rows) == len(ds.DROP_SCENES)]
+    count = Counter(r["variant"] for r in rows)
+    full = [v for v, n in count.items() if n == len(ds.DROP_SCENES)]
     rows = [r for r in rows if r["variant"] in full]
     if not rows:
         return None
     phis = [r["phi_max"] for r in rows if r["phi_max"] is not None]
-    return dict(tier=ds.TIER, settings=len(full), runs=len(rows),
+    start = [sc.phi for sc in ds.DROP_SCENES]
+    return dict(tier=ds.TIER, phi=[min(start), max(start)], settings=len(full), runs=len(rows),
                 grow=sum(r["growth"] for r in rows),
                 phi_max=round(max(phis), 3) if phis else None)
 
