@@ -111,10 +111,8 @@ def test_drop_settings_count_only_settings_with_every_scene(monkeypatch):
     row = dict(variant="a", growth=True, phi_max=0.57)
     rows = [row] * 3 + [dict(row, variant="b", growth=False, phi_max=0.6)] * 2
     monkeypatch.setattr(dissipation, "drop_table", lambda: rows)
-    phi = [min(sc.phi for sc in dissipation.DROP_SCENES),
-           max(sc.phi for sc in dissipation.DROP_SCENES)]
-    assert sf.drop_settings() == dict(tier=dissipation.TIER, phi=phi, settings=1, runs=3,
-                                      grow=3, phi_max=0.57)
+    assert sf.drop_settings() == dict(tier=dissipation.TIER, phi=[0.4, 0.5], settings=1,
+                                      runs=3, grow=3, phi_max=0.57)
     monkeypatch.setattr(dissipation, "drop_table", lambda: [dict(row, phi_max=None)] * 3)
     assert sf.drop_settings()["phi_max"] is None
     monkeypatch.setattr(dissipation, "drop_table", lambda: [])

@@ -77,12 +77,12 @@ def fidelity_box(f: dict) -> str:
                    "move it by " + (moved + " m/s" if moved else
                                     "— (no variant bisected yet)") + ".")
     if f.get("dissipation"):
-        sets = f.get("drop_settings")
-        phi = f" (φ_max {sets['phi_max']:.3f})" if sets and sets["phi_max"] is not None else ""
-        lo, hi = (100 * x for x in sets["phi"]) if sets else (None, None)
-        drops = (f" The drop scenes (φ {lo:.0f}–{hi:.0f} %) "
-                 f"gain mass in {sets['grow']} of {sets['runs']} runs over {sets['settings']} "
-                 f"settings{phi}." if sets else "")
+        drops, sets = "", f.get("drop_settings")
+        if sets:
+            lo, hi = (100 * x for x in sets["phi"])
+            phi = f" (φ_max {sets['phi_max']:.3f})" if sets["phi_max"] is not None else ""
+            drops = (f" The drop scenes (φ {lo:.0f}–{hi:.0f} %) gain mass in {sets['grow']} of "
+                     f"{sets['runs']} runs over {sets['settings']} settings{phi}.")
         out.append("No setting is frozen from this study: the paper states none of these "
                    "choices, and the group code's defaults are a later code's; per family, "
                    "the span of these thresholds is the systematic range on the verdict page."
