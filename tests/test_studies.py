@@ -232,6 +232,28 @@ def test_drop_scenes_give_each_tier_and_version_its_own_column(tmp_path):
     assert rows[1]["v3 x3"] == "—"
 
 
+def test_a_quarter_column_of_the_drop_table_reads_the_scenes_axis_centred_twins(tmp_path):
+    """A quarter tier runs only the axis-centred lattice: its record of a scene's twin is
+    that scene's entry in the q3 column, and no full-3-D column reads it."""
+    from dataclasses import asdict
+    from porosph import io
+    from porosph import replication as rp
+    sc = rp.Scenario(0.40, 0.10, 0.06, 2.0)
+    twin = rp.tier_scenario(sc, "q3")
+    assert twin.anchor == "centred"
+    io.write_json_atomic(rp.record_path(twin, "q3", tmp_path, physics_version=5),
+                         dict(status="ok", growth=False, neutral=False, m1=0.5, m_t=1.0,
+                              m_p=0.4, E_init=1.0, E_diss=0.9, scenario=asdict(twin),
+                              history={}))
+    (row,) = studies.drop_scenes(phis=(0.40,), speeds=(2.0,),
+                                 columns=(("q3", 5), ("x3", 5)), root=tmp_path)
+    assert row["v5 q3"] == "loss" and row["v5 x3"] == "—"
+    (q3, x3) = studies.drop_scene_summary(phis=(0.40,), speeds=(2.0,),
+                                          columns=(("q3", 5), ("x3", 5)), root=tmp_path)
+    assert (q3["scenes"], q3["ours_gain"], q3["phi_max"]) == (1, 0, None)
+    assert x3["scenes"] == 0
+
+
 def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
     """A settled body with ejecta (history with E_bulk) and an older record without E_bulk:
     the internal-energy rule reads only the first, so with ``common`` both rules are

@@ -89,7 +89,7 @@ def test_a_quarter_tiers_twin_of_a_table_row_counts_as_that_row(monkeypatch):
 
 def test_the_fidelity_box_says_which_side_of_the_paper_a_family_lies():
     from porosph.report.findings import fidelity_box
-    f = dict(reference=[], av_share=None, drop=None, centred_shift=None,
+    f = dict(reference=[], av_share=None, drop=[], centred_shift=None,
              dissipation=[dict(family="10cm-6cm-15%", frozen="9.78 +- 0.5", to_paper=-3.03,
                                variants=[]),
                           dict(family="x", frozen="5 +- 0.5", to_paper=1.25, variants=[])])
@@ -130,3 +130,19 @@ def test_the_performance_box_prices_the_quarter_run_against_its_target():
     assert "takes 14,546 steps to its decision (12.25 m/s): 27 min" in box
     assert "the pair loop alone 14 min" in box and "needs 25 ms per step, not 113" in box
     assert "6-minute" not in performance_box(dict(p, quarter_budget=None))
+
+
+def test_the_fidelity_box_calls_the_drop_absent_only_when_every_scene_gains():
+    from porosph.report.findings import fidelity_box
+    f = dict(reference=[], av_share=None, centred_shift=None, dissipation=[])
+    v3 = dict(spacing_mm=5.2, physics_version=3, scenes=9, ours_gain=9, with_paper_row=7,
+              paper_class_agrees=2, phi_max=0.575)
+    v5 = dict(v3, spacing_mm=7.8, physics_version=5, scenes=10, ours_gain=10, phi_max=None)
+    box = fidelity_box(dict(f, drop=[v3, v5]))
+    assert ("The drop at φ ≥ 37 % is absent: at 5.2 mm (v3) 9 of 9 drop scenes gain mass, "
+            "2 of the 7 with a paper row fall in the paper's class, and no run compacts past "
+            "φ = 0.575; at 7.8 mm (v5) 10 of 10") in box
+    assert box.count("compacts past") == 1
+    box = fidelity_box(dict(f, drop=[v3, dict(v5, ours_gain=8)]))
+    assert "absent" not in box and "The drop scenes: at 5.2 mm" in box and "8 of 10" in box
+    assert "drop" not in fidelity_box(dict(f, drop=[]))

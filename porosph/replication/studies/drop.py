@@ -4,11 +4,13 @@ from __future__ import annotations
 from ...sph.diagnostics import outcome_class
 from ..published import Scenario, published_runs
 from ..records import load_records
+from ..tiers import tier_scenario
 
 
 #: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
+#: (a quarter tier's column reads its axis-centred twins of the scenes)
 DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
-DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3))
+DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3), ("q3", 5))
 
 
 def _drop_outcomes(phis, speeds, columns, config, root):
@@ -22,7 +24,7 @@ def _drop_outcomes(phis, speeds, columns, config, root):
     for t, ver in columns:
         recs, col = load_records(t, root, physics_version=ver), {}
         for sc in scenes:
-            r = recs.get(sc)
+            r = recs.get(tier_scenario(sc, t))
             if r is None or r.get("status") != "ok":
                 continue
             h = r.get("history", {})

@@ -120,9 +120,9 @@ def av_share_range(rows) -> dict | None:
 def drop_at_finest(version: int = 3) -> dict | None:
     """The drop scenes (10cm-6cm, phi 0.39-0.55) at the finest tier of ``version`` with
     records: how many have a paper row, how many of those fall in the paper's class, how
-    many of ours gain mass, and the largest filling factor reached."""
+    many of ours gain mass, and the largest filling factor reached (None: no phi history)."""
     from .drop import drop_scene_summary
-    rows = [r for r in drop_scene_summary() if r["physics"] == f"v{version}"]
+    rows = [r for r in drop_scene_summary() if r["physics"] == f"v{version}" and r["scenes"]]
     if not rows:
         return None
     from ..tiers import TIERS
@@ -130,7 +130,7 @@ def drop_at_finest(version: int = 3) -> dict | None:
     return dict(tier=r["tier"], spacing_mm=round(TIERS[r["tier"]] * PAPER_SPACING_MM, 2),
                 physics_version=version, scenes=r["scenes"], with_paper_row=r["with_paper_row"],
                 paper_class_agrees=r["paper_class_agrees"], ours_gain=r["ours_gain"],
-                phi_max=round(float(r["phi_max"]), 3))
+                phi_max=None if r["phi_max"] is None else round(float(r["phi_max"]), 3))
 
 
 def dissipation_shifts() -> list[dict]:
@@ -178,7 +178,8 @@ def fidelity(versions=(3, 5)) -> dict:
     paper = published_brackets()[REFERENCE]
     return dict(paper=paper.describe(), reference=reference_by_version(versions),
                 centred_shift=centred_shift_finest(), av_share=av_share_range(energy_split()),
-                drop=drop_at_finest(), dissipation=dissipation_shifts(),
+                drop=[d for v in versions if (d := drop_at_finest(v))],
+                dissipation=dissipation_shifts(),
                 drop_settings=drop_settings())
 
 
