@@ -139,10 +139,10 @@ def test_the_fidelity_box_calls_the_drop_absent_only_when_every_scene_gains():
               paper_class_agrees=2, phi_max=0.575)
     v5 = dict(v3, spacing_mm=7.8, physics_version=5, scenes=10, ours_gain=10, phi_max=None)
     box = fidelity_box(dict(f, drop=[v3, v5]))
-    assert ("The drop at φ ≥ 37 % is absent: at 5.2 mm (v3) 9 of 9 drop scenes gain mass, "
-            "2 of the 7 with a paper row fall in the paper's class, and no run compacts past "
-            "φ = 0.575; at 7.8 mm (v5) 10 of 10") in box
-    assert box.count("compacts past") == 1
+    assert ("The drop at φ ≥ 37 % is absent: of the drop scenes, 9 of 9 gain mass at 5.2 mm "
+            "(v3; 2 of the 7 with a paper row in its class, φ_max 0.575); 10 of 10 gain mass "
+            "at 7.8 mm (v5; 2 of the 7 with a paper row in its class).") in box
     box = fidelity_box(dict(f, drop=[v3, dict(v5, ours_gain=8)]))
-    assert "absent" not in box and "The drop scenes: at 5.2 mm" in box and "8 of 10" in box
+    assert "absent" not in box and "Of the drop scenes at φ ≥ 37 %, 9 of 9" in box
+    assert "; 8 of 10 gain mass" in box
     assert "drop" not in fidelity_box(dict(f, drop=[]))

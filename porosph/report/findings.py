@@ -90,18 +90,17 @@ def fidelity_box(f: dict) -> str:
     drops = [_drop_clause(d) for d in f.get("drop") or []]
     if drops:
         absent = all(d["ours_gain"] == d["scenes"] for d in f["drop"])
-        out.append(("The drop at φ ≥ 37 % is absent: " if absent else "The drop scenes: ")
-                   + "; ".join(drops) + ".")
+        out.append(("The drop at φ ≥ 37 % is absent: of the drop scenes, " if absent else
+                    "Of the drop scenes at φ ≥ 37 %, ") + "; ".join(drops) + ".")
     return _box("What we found", out)
 
 
 def _drop_clause(d: dict) -> str:
     """One version's drop scenes at its finest tier (studies.findings.drop_at_finest)."""
-    phi = ("" if d["phi_max"] is None else
-           f", and no run compacts past φ = {d['phi_max']:.3f}")
-    return (f"at {_mm(d['spacing_mm'])} (v{d['physics_version']}) {d['ours_gain']} of "
-            f"{d['scenes']} drop scenes gain mass, {d['paper_class_agrees']} of the "
-            f"{d['with_paper_row']} with a paper row fall in the paper's class{phi}")
+    phi = "" if d["phi_max"] is None else f", φ_max {d['phi_max']:.3f}"
+    return (f"{d['ours_gain']} of {d['scenes']} gain mass at {_mm(d['spacing_mm'])} "
+            f"(v{d['physics_version']}; {d['paper_class_agrees']} of the "
+            f"{d['with_paper_row']} with a paper row in its class{phi})")
 
 
 def performance_box(p: dict) -> str:
