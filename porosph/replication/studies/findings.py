@@ -118,9 +118,10 @@ def av_share_range(rows) -> dict | None:
 
 
 def drop_at_finest(version: int = 3) -> dict | None:
-    """The drop scenes (10cm-6cm, phi 0.39-0.55) at the finest tier of ``version`` with
-    records: how many have a paper row, how many of those fall in the paper's class, how
-    many of ours gain mass, and the largest filling factor reached (None: no phi history)."""
+    """The drop scenes (studies.drop: 10cm-6cm, phi 0.37-0.50) at the finest tier of
+    ``version`` with records: how many have a paper row, how many of those fall in the
+    paper's class, how many of ours gain mass, and the largest filling factor reached
+    (None: no phi history)."""
     from .drop import drop_scene_summary
     rows = [r for r in drop_scene_summary() if r["physics"] == f"v{version}" and r["scenes"]]
     if not rows:
