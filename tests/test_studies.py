@@ -254,6 +254,21 @@ def test_a_quarter_column_of_the_drop_table_reads_the_scenes_axis_centred_twins(
     assert x3["scenes"] == 0
 
 
+def test_drop_at_finest_takes_a_versions_finest_column_with_records(monkeypatch):
+    """A version's finest column that holds no record is passed over, a version without
+    records gives None, and a column without phi history gives phi_max None."""
+    from porosph.replication.studies import drop, findings as sf
+    col = dict(with_paper_row=8, paper_class_agrees=0, above_055_max=None)
+    rows = [dict(col, tier="x2", physics="v3", scenes=16, ours_gain=16, phi_max=0.58491),
+            dict(col, tier="q2", physics="v5", scenes=0, ours_gain=0, phi_max=None),
+            dict(col, tier="q3", physics="v5", scenes=8, ours_gain=8, phi_max=None)]
+    monkeypatch.setattr(drop, "drop_scene_summary", lambda: rows)
+    assert sf.drop_at_finest(3)["tier"] == "x2" and sf.drop_at_finest(3)["phi_max"] == 0.585
+    v5 = sf.drop_at_finest(5)
+    assert (v5["tier"], v5["spacing_mm"], v5["scenes"], v5["phi_max"]) == ("q3", 7.8, 8, None)
+    assert sf.drop_at_finest(2) is None
+
+
 def test_rule_replay_compares_rules_on_the_records_all_of_them_read(tmp_path):
     """A settled body with ejecta (history with E_bulk) and an older record without E_bulk:
     the internal-energy rule reads only the first, so with ``common`` both rules are

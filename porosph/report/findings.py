@@ -87,11 +87,12 @@ def fidelity_box(f: dict) -> str:
                    "choices, and the group code's defaults are a later code's; per family, "
                    "the span of these thresholds is the systematic range on the verdict page."
                    + drops)
-    drops = [_drop_clause(d) for d in f.get("drop") or []]
-    if drops:
-        absent = all(d["ours_gain"] == d["scenes"] for d in f["drop"])
+    finest = f.get("drop") or []
+    if finest:
+        absent = all(d["ours_gain"] == d["scenes"] for d in finest)
         out.append(("The drop at φ ≥ 37 % is absent: of the drop scenes, " if absent else
-                    "Of the drop scenes at φ ≥ 37 %, ") + "; ".join(drops) + ".")
+                    "Of the drop scenes at φ ≥ 37 %, ")
+                   + "; ".join(_drop_clause(d) for d in finest) + ".")
     return _box("What we found", out)
 
 

@@ -117,7 +117,7 @@ def av_share_range(rows) -> dict | None:
                 fine_mm=lo, fine=round(float(np.mean(by[lo])), 2))
 
 
-def drop_at_finest(version: int = 3) -> dict | None:
+def drop_at_finest(version: int) -> dict | None:
     """The drop scenes (studies.drop: 10cm-6cm, phi 0.37-0.50) at the finest tier of
     ``version`` with records: how many have a paper row, how many of those fall in the
     paper's class, how many of ours gain mass, and the largest filling factor reached
