@@ -10,7 +10,7 @@ from ..tiers import tier_scenario
 #: the drop scenes (10cm-6cm, phi x v) and the (tier, version) columns they are shown in
 #: (a quarter tier's column reads its axis-centred twins of the scenes)
 DROP_PHIS, DROP_SPEEDS = (0.37, 0.40, 0.45, 0.50), (1.0, 2.0, 2.5, 5.0)
-DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3), ("q3", 5))
+DROP_COLUMNS = (("x4", 2), ("x4", 3), ("x3", 3), ("x2", 3), ("q3", 5), ("q2", 5))
 
 
 def _drop_outcomes(phis, speeds, columns, config, root):
