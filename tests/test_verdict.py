@@ -35,6 +35,8 @@ def test_verdicts_resting_only_on_7_8_or_10_4_mm_are_provisional():
     line2 = vd.headline(rows, 3)[1]
     assert "2 of 5 verdicts rest only on 7.8 or 10.4 mm and are provisional" in line2
     assert "1 more may still move" in line2
+    one = vd.headline([r for r in rows if r["tier"] != vd._spacing("x4")], 3)[1]
+    assert "1 of 4 verdicts rests only on 7.8 or 10.4 mm and is provisional" in one
 
 
 def _lattice_records(brackets):
