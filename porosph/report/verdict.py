@@ -283,10 +283,10 @@ def headline(rows: list[dict], version: int | None = None) -> list[str]:
                         for t, k in sorted(by_tier.items(), key=lambda x: rp.TIERS[x[0]]))
     prov = sum(bool(r.get("provisional")) for r in rows)
     finer = sum(k for t, k in by_tier.items() if 1 < rp.TIERS[t] <= PROVISIONAL_ABOVE)
+    verb, be = ("rests", "is") if prov == 1 else ("rest", "are")
     line2 = (f"Judged at the finest spacing each claim has: {spacing} (the paper's is 2.6 mm)"
-             + (f"; {prov} of {n} verdicts "
-                + ("rests" if prov == 1 else "rest") + " only on 7.8 or 10.4 mm and "
-                + ("is" if prov == 1 else "are") + " provisional" if prov else "")
+             + (f"; {prov} of {n} verdicts {verb} only on 7.8 or 10.4 mm and {be} provisional"
+                if prov else "")
              + (f"; {finer} more may still move, since our thresholds change between 5.2 "
                 "and 2.6 mm" if finer else "") + ".")
     failed = [r["claim"] for r in rows if r["verdict"] == NOT]
